@@ -454,3 +454,19 @@ def test_out_of_bounds() -> None:
     assert not out_of_bounds(RECT, pose(9.5, 2.5), bounds)
     assert out_of_bounds(RECT, pose(9.5, 2.5, 0.1), bounds)  # a rotated corner leaves
     assert out_of_bounds(RECT, pose(5.0, 0.2, math.pi / 2), bounds)
+
+
+def test_points_clearance_polygon_with_equidistant_points() -> None:
+    """Two points at the same distance from the origin: the KD-tree may list them in any
+    order, and the one touching the footprint must not be skipped."""
+    fp = Footprint.rectangle(0.5, 0.3)
+    pts = np.array([[0.0, 0.25], [0.25, 0.0]])  # 0.1 m beside, and on the front face
+    assert points_clearance(fp, np.zeros(3), pts) == 0.0
+    assert points_clearance(fp, np.zeros(3), pts[::-1]) == 0.0
+    # a ring of points all at 0.4 m from the origin (every one a tie for the first query)
+    a = np.linspace(0.0, 2.0 * np.pi, 720, endpoint=False)
+    ring = 0.4 * np.column_stack([np.cos(a), np.sin(a)])
+    assert fp.polygon is not None
+    expected = max(float(polygon_distance(ring, fp.polygon).min()), 0.0)
+    assert float(points_clearance(fp, np.zeros(3), ring)) == pytest.approx(expected, abs=1e-12)
+    assert expected == pytest.approx(0.4 - math.hypot(0.25, 0.15), abs=1e-3)  # at the corners

@@ -370,7 +370,9 @@ def points_clearance(footprint: Footprint, poses: FloatArray, points: FloatArray
         bound = float(radius.max()) * (1.0 + 1e-12) + 1e-12
         d, idx = tree.query(flat[pending, :2], k=k, distance_upper_bound=bound)
         d, idx = d.reshape(len(pending), k), idx.reshape(len(pending), k)
-        new_d, new_i = d[:, seen:], idx[:, seen:]
+        # all k neighbours, not only those past the previous round's: the KD-tree orders
+        # equidistant points arbitrarily, so a tie could hide one behind the slice
+        new_d, new_i = d, idx
         within = new_d <= radius[:, None]
         safe = np.where(within, new_i, 0)
         p = pending[:, None]
