@@ -668,6 +668,9 @@ def _markdown(out: FsPath, summary: dict[str, Any], figs: list[Figure]) -> list[
             lines += _scene2_table(s)
         elif suite == "scene-1":
             lines += _scene1_text(s)
+        hook = SUITES.get(suite).report if suite in SUITES else None
+        if hook is not None:  # a suite's own section (the public benchmarks)
+            lines += hook(s)
         if s["comparisons"]:
             lines += ["", "Relative changes quoted by the paper, from our results:", ""]
             rows = [

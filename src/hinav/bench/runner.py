@@ -141,8 +141,8 @@ def run_trial(task: TrialTask) -> TrialRecord:
     try:
         from hinav.sim.episode import run_episode
 
-        spec = task.suite.spec(task.trial, task.seed)
-        scenario = task.suite.scenario(task.trial, task.seed)
+        spec = task.suite.spec(task.trial, task.seed, task.method)
+        scenario = task.suite.scenario(task.trial, task.seed, task.method)
         result = run_episode(
             scenario,
             planner=task.method.planner,

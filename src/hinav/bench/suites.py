@@ -138,6 +138,9 @@ class Method:
         controller: Registered controller name.
         planner_params: Overrides of the planner's parameters (default: its own defaults).
         controller_params: Overrides of the controller's parameters.
+        scenario: Top-level sections of the scenario spec that this method replaces in every
+            trial's world (e.g. ``{"robot": {...}, "sensor": {...}}`` for a robot profile);
+            empty: the generator's spec as it is.
     """
 
     name: str
@@ -145,15 +148,19 @@ class Method:
     controller: str
     planner_params: Mapping[str, Any] = field(default_factory=dict)
     controller_params: Mapping[str, Any] = field(default_factory=dict)
+    scenario: Mapping[str, Any] = field(default_factory=dict)
 
     def config(self) -> dict[str, Any]:
         """The JSON-ready configuration (what the config hash covers)."""
-        return {
+        out = {
             "planner": self.planner,
             "controller": self.controller,
             "planner_params": dict(self.planner_params),
             "controller_params": dict(self.controller_params),
         }
+        if self.scenario:  # only when set, so the hashes of existing methods stay the same
+            out["scenario"] = dict(self.scenario)
+        return out
 
 
 def stack(planner: str, controller: str, **kw: Any) -> Method:
@@ -619,6 +626,9 @@ class Suite:
             (deterministic; stored with the episode's metrics), or ``None``.
         estimated_s: Projected wall time of one trial with the full stack [s] (longest
             trials are scheduled first; see the module docstring for the arithmetic).
+        select: Builds the suite restricted to a selection (``hinav bench NAME[SEL]``, e.g.
+            ``barn[0:300:6]``), or ``None`` when the suite takes none.
+        report: Extra report.md lines from the suite's ``summary.json`` entry, or ``None``.
     """
 
     name: str
@@ -629,6 +639,8 @@ class Suite:
     metrics: tuple[str, ...] = ("success", "path_length_m")
     extra_metrics: ExtraMetrics | None = None
     estimated_s: float = 1.0
+    select: Callable[[Suite, str], Suite] | None = None
+    report: Callable[[dict[str, Any]], list[str]] | None = None
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.methods]
@@ -644,13 +656,20 @@ class Suite:
                 return m
         raise KeyError(name)
 
-    def spec(self, trial: int, seed: int) -> dict[str, Any]:
-        """The scenario spec dict of ``trial`` under ``seed``."""
-        return self.generator.spec(int(trial), int(seed))
+    def spec(self, trial: int, seed: int, method: Method | None = None) -> dict[str, Any]:
+        """The scenario spec dict of ``trial`` under ``seed`` (with ``method.scenario``'s
+        sections in place of the generator's)."""
+        spec = self.generator.spec(int(trial), int(seed))
+        if method is not None and method.scenario:
+            spec = {**spec, **method.scenario}
+        return spec
 
-    def scenario(self, trial: int, seed: int) -> Scenario:
-        """The validated, built scenario of ``trial`` under ``seed`` (same for every method)."""
-        spec = validate(ScenarioSpec, self.spec(trial, seed), source=f"{self.name}[{trial}]")
+    def scenario(self, trial: int, seed: int, method: Method | None = None) -> Scenario:
+        """The validated, built scenario of ``trial`` under ``seed`` (the same world for
+        every method; a method with ``scenario`` sections changes only those)."""
+        spec = validate(
+            ScenarioSpec, self.spec(trial, seed, method), source=f"{self.name}[{trial}]"
+        )
         return build_scenario(spec)
 
     def config_hash(self, method: Method) -> str:
@@ -805,19 +824,30 @@ SUITES.register("smoke")(
 
 
 def resolve_suites(name: str) -> list[Suite]:
-    """The suites ``name`` stands for: ``all`` (:data:`PAPER_SUITES`) or one registered name.
+    """The suites ``name`` stands for: ``all`` (:data:`PAPER_SUITES`), one registered name,
+    or ``NAME[SELECTION]`` for a suite that takes a selection (:attr:`Suite.select`).
 
     Raises:
-        InputError: An unknown name (the message lists the known ones).
+        InputError: An unknown name (the message lists the known ones), a selection for a
+            suite that takes none, or a selection the suite refuses.
     """
+    from hinav.errors import InputError
+
     if name == "all":
         return [SUITES.get(n) for n in PAPER_SUITES]
-    if name not in SUITES:
-        from hinav.errors import InputError
-
-        known = ", ".join(["all", *SUITES.names()])
-        raise InputError(f"unknown suite {name!r} (known: {known})", field="SUITE")
-    return [SUITES.get(name)]
+    base, selection = name, None
+    if name.endswith("]") and "[" in name:
+        base, selection = name[:-1].split("[", 1)
+    if base not in SUITES:
+        others = [n for n in SUITES.names() if n not in PAPER_SUITES]
+        known = ", ".join(["all", *PAPER_SUITES, *others])
+        raise InputError(f"unknown suite {base!r} (known: {known})", field="SUITE")
+    suite = SUITES.get(base)
+    if selection is None:
+        return [suite]
+    if suite.select is None:
+        raise InputError(f"suite {base!r} takes no selection [...]", field="SUITE")
+    return [suite.select(suite, selection)]
 
 
 def suite_table() -> list[tuple[str, str]]:
@@ -847,3 +877,7 @@ __all__ = [
     "trial_seed",
     "world_rng",
 ]
+
+
+# The public-benchmark suites (BARN, MRPB) register themselves on import.
+from hinav.bench import public as _public  # noqa: E402, F401
