@@ -48,7 +48,8 @@ def format_location(loc: tuple[int | str, ...], prefix: str = "") -> str:
         elif part in ("function-after", "function-before", "function-wrap"):
             continue
         else:
-            out += f".{part}" if out else str(part)
+            text = str(part) if str(part).isprintable() else repr(part)  # one line
+            out += f".{text}" if out else text
     return out
 
 

@@ -9,7 +9,8 @@ benchmark, reported in the success rate, not a failure of the command); 1 when s
 trials could not run (status ``error``: a missing planner or controller, a trial that
 raised, a worker pool that broke down; ``--resume`` runs them again); 2 for invalid input
 (an unknown suite, with the known ones listed; a directory that already holds results
-without ``--resume``; bad option values; an unreachable ``--scheduler``).
+without ``--resume``; bad option values; an unreachable ``--scheduler``; a suite whose
+method turns the safety layer off, see :func:`hinav.bench.soak.require_safety`).
 ``report`` exits 0, or 2 when the directory holds no store.
 """
 
@@ -23,11 +24,17 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from hinav.bench import soak as _soak  # noqa: F401  (registers the soak suite)
 from hinav.bench.suites import suite_table
 from hinav.errors import EXIT_FAILED, EXIT_INVALID, EXIT_OK, InputError
 
 console = Console()
 err_console = Console(stderr=True)
+
+MAX_TRIALS = 1_000_000
+"""Most trials per suite ``hinav bench`` takes."""
+MAX_JOBS = 256
+"""Most worker processes ``hinav bench`` starts."""
 
 
 def _fail(exc: InputError) -> typer.Exit:
@@ -80,6 +87,9 @@ def bench(
     trials: Annotated[
         int | None, typer.Option(help="Trials per suite (default: the suite's own).")
     ] = None,
+    episodes: Annotated[
+        int | None, typer.Option(help="Same as --trials (the soak suite's episodes).")
+    ] = None,
     worlds: Annotated[
         str | None,
         typer.Option(
@@ -112,11 +122,20 @@ def bench(
     """Run a benchmark suite into DIR/results.sqlite, then write its report."""
     from hinav.bench.report import build_report, summarize
     from hinav.bench.runner import run_suite
+    from hinav.bench.soak import require_safety
     from hinav.bench.store import read_store
     from hinav.bench.suites import resolve_suites
 
     try:
+        if episodes is not None:
+            if trials is not None and trials != episodes:
+                raise InputError("give --trials or --episodes, not both", field="--episodes")
+            trials = episodes
+        for name, value, most in (("--trials", trials, MAX_TRIALS), ("--jobs", jobs, MAX_JOBS)):
+            if value is not None and value > most:  # planning them alone would take ages
+                raise InputError(f"must be at most {most}, got {value}", field=name)
         suites = resolve_suites(suite if worlds is None else f"{suite}[{worlds}]")
+        require_safety(suites, seed if isinstance(seed, int) and seed >= 0 else 0)
         out_dir = out if out is not None else FsPath("out") / "bench" / suite
         result = run_suite(
             suites,

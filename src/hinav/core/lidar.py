@@ -56,11 +56,13 @@ _PARALLEL_TOL = 1e-12  # a direction component below this is treated as parallel
 class LidarConfig(Config):
     """A planar scanning range finder."""
 
-    range: PosFloat = Field(5.0, description="Maximum range [m]; farther obstacles: no return.")
+    range: PosFloat = Field(
+        5.0, le=200.0, description="Maximum range [m] (<= 200); farther obstacles: no return."
+    )
     min_range: NonNegFloat = Field(
         0.05, description="Minimum range [m]; nearer returns are invalid (inf)."
     )
-    beams: PosInt = Field(360, description="Number of beams [-].")
+    beams: PosInt = Field(360, le=10_000, description="Number of beams [-] (<= 10000).")
     fov: PosFloat = Field(
         _TWO_PI,
         le=_TWO_PI,

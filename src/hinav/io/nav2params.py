@@ -254,7 +254,12 @@ class _Mapper:
     def dwb(self, params: dict[str, Any], pre: str) -> None:
         src = self.source
         critic_names = params.get("critics", [])
-        critic_names = set(critic_names) if isinstance(critic_names, list) else set()
+        # critic names are strings; anything else in the list (a nested list) is no name
+        critic_names = (
+            {str(c) for c in critic_names if isinstance(c, str | int | float)}
+            if isinstance(critic_names, list)
+            else set()
+        )
         by_time = bool(params.get("discretize_by_time", False))
         max_vel_x = params.get("max_vel_x")
         for key, value in params.items():

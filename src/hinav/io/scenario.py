@@ -1,10 +1,13 @@
 """Scenario files: the YAML schema, strict validation, and building the runtime objects.
 
 A scenario names a robot, a start and a goal, a world (bounds, an optional map_server map,
-static and moving obstacles), the sensor, simulation settings and the planner and
-controller with their parameters. Every key is validated: an unknown key, a wrong type or
-an impossible value is an :class:`~hinav.errors.InputError` naming the file and the key's
-path (``world.obstacles[2].circle.radius``). The start and goal are checked against the
+static and moving obstacles), the sensor, simulation settings, the planner and
+controller with their parameters, the stack's safety layer (``safety:``,
+:class:`~hinav.nav.safety.SafetyConfig`, on by default) and the faults injected into the
+episode (``faults:``, :class:`~hinav.sim.faults.FaultsConfig`, none by default). Every
+key is validated: an unknown key, a wrong type or an impossible value is an
+:class:`~hinav.errors.InputError` naming the file and the key's path
+(``world.obstacles[2].circle.radius``). The start and goal are checked against the
 world: a start whose footprint collides, or a goal inside an obstacle, is refused.
 
 Example::
@@ -27,21 +30,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path as FsPath
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
 
 from hinav._types import FloatArray
 from hinav.config import (
     Bool,
     Config,
-    Float,
     NonNegFloat,
-    Pose2,
     PosFloat,
     Str,
-    Vec2,
     validate,
 )
 from hinav.core.collision import footprint_collides
@@ -58,6 +58,20 @@ from hinav.core.world import (
 )
 from hinav.errors import InputError
 from hinav.io.yamlio import read_yaml
+from hinav.nav.safety import SafetyConfig
+from hinav.sim.faults import FaultsConfig
+
+MAX_COORDINATE = 1e6
+"""[m] Largest |coordinate| and length in a scenario (larger ones overflow the geometry)."""
+MAX_SPEED = 100.0
+"""[m/s, rad/s] Largest speed and yaw rate (robot limits, moving obstacles)."""
+MAX_ACCEL = 1000.0
+"""[m/s^2, rad/s^2] Largest acceleration limit."""
+
+Coord = Annotated[float, Strict(), AllowInfNan(False), Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Length = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0, le=MAX_COORDINATE)]
+Point = tuple[Coord, Coord]
+PosePoint = tuple[Coord, Coord, Coord]
 
 BUILTIN_PACKAGE = "hinav.data.scenarios"
 DEFAULT_SCENARIO = "aisle"
@@ -73,16 +87,16 @@ class RobotSpec(RobotLimits):
     model: Literal["unicycle", "bicycle"] = Field(
         "unicycle", description="Kinematic model: unicycle (differential drive) or bicycle."
     )
-    radius: PosFloat | None = Field(
+    radius: Length | None = Field(
         None, description="Circular footprint radius [m]; default 0.15 unless footprint is set."
     )
-    footprint: list[Vec2] | None = Field(
+    footprint: list[Point] | None = Field(
         None, min_length=3, description="Polygon footprint [[x, y], ...] in the body frame [m]."
     )
     safety_margin: NonNegFloat = Field(
         0.1, description="Distance kept from obstacles on top of the footprint [m]."
     )
-    wheelbase: PosFloat = Field(0.3, description="Bicycle only: axle distance L_f + L_r [m].")
+    wheelbase: Length = Field(0.3, description="Bicycle only: axle distance L_f + L_r [m].")
     max_steer: PosFloat = Field(0.6, lt=float(np.pi / 2), description="Bicycle only: [rad].")
 
     @model_validator(mode="after")
@@ -95,6 +109,19 @@ class RobotSpec(RobotLimits):
                 raise ValueError("footprint must be a simple polygon with non-zero area")
         if self.max_speed < 0 or self.min_speed > 0:
             raise ValueError("need min_speed <= 0 <= max_speed")
+        for key, bound in (
+            ("max_speed", MAX_SPEED),
+            ("max_yaw_rate", MAX_SPEED),
+            ("max_accel", MAX_ACCEL),
+            ("max_yaw_accel", MAX_ACCEL),
+            ("max_decel", MAX_ACCEL),
+            ("safety_margin", MAX_COORDINATE),
+        ):  # beyond these the kinematics and the solvers overflow
+            value = getattr(self, key)
+            if value is not None and abs(value) > bound:
+                raise ValueError(f"{key} must be at most {bound:g}")
+        if abs(self.min_speed) > MAX_SPEED:
+            raise ValueError(f"min_speed must be at least -{MAX_SPEED:g}")
         return self
 
     def build(self) -> Robot:
@@ -112,12 +139,12 @@ class RobotSpec(RobotLimits):
 
 
 class CircleSpec(Config):
-    center: Vec2 = Field(description="Centre [x, y] [m].")
-    radius: PosFloat = Field(description="Radius [m].")
+    center: Point = Field(description="Centre [x, y] [m].")
+    radius: Length = Field(description="Radius [m].")
 
 
 class PolygonSpec(Config):
-    points: list[Vec2] = Field(min_length=3, description="Vertices [[x, y], ...] [m].")
+    points: list[Point] = Field(min_length=3, description="Vertices [[x, y], ...] [m].")
 
     @model_validator(mode="after")
     def _simple(self) -> PolygonSpec:
@@ -132,9 +159,9 @@ class PolygonSpec(Config):
 class BoxSpec(Config):
     """An axis-aligned box (shorthand for a rectangle polygon), optionally rotated."""
 
-    center: Vec2 = Field(description="Centre [x, y] [m].")
-    size: Vec2 = Field(description="[length along x, width along y] [m].")
-    yaw: Float = Field(0.0, description="Rotation [rad].")
+    center: Point = Field(description="Centre [x, y] [m].")
+    size: Point = Field(description="[length along x, width along y] [m].")
+    yaw: Coord = Field(0.0, description="Rotation [rad].")
 
     @model_validator(mode="after")
     def _positive(self) -> BoxSpec:
@@ -150,7 +177,7 @@ class BoxSpec(Config):
 
 
 class MovingShapeSpec(Config):
-    radius: PosFloat = Field(description="Disc radius [m].")
+    radius: Length = Field(description="Disc radius [m].")
 
 
 class MovingSpec(Config):
@@ -160,8 +187,10 @@ class MovingSpec(Config):
     polygon: PolygonSpec | None = Field(
         None, description="Polygon shape in the obstacle's frame, centred on the waypoints [m]."
     )
-    waypoints: list[Vec2] = Field(min_length=1, description="Waypoints [[x, y], ...] [m].")
-    speed: NonNegFloat = Field(description="Speed along the waypoints [m/s].")
+    waypoints: list[Point] = Field(min_length=1, description="Waypoints [[x, y], ...] [m].")
+    speed: NonNegFloat = Field(
+        le=MAX_SPEED, description="Speed along the waypoints [m/s] (at most 100)."
+    )
     mode: Literal["once", "loop", "pingpong"] = Field(
         "pingpong", description="once, loop (back to the first waypoint) or pingpong."
     )
@@ -194,7 +223,7 @@ class ObstacleSpec(Config):
 class WorldSpec(Config):
     """``world:``."""
 
-    bounds: tuple[Float, Float, Float, Float] | None = Field(
+    bounds: tuple[Coord, Coord, Coord, Coord] | None = Field(
         None,
         description="[xmin, ymin, xmax, ymax] [m]; leaving them is a collision. "
         "Default: the map's extent, or the geometry with a 2 m margin.",
@@ -231,11 +260,20 @@ class ProgressSpec(Config):
     time: PosFloat = Field(20.0, description="Window [s].")
 
 
+MAX_PATH_POINTS = 1_000_000
+"""Most points of a resampled global path (its length over ``global_path.spacing``)."""
+
+MAX_SUBSTEPS = 1000
+"""Most physics steps per control period (``control_period / dt``)."""
+
+
 class SimSpec(Config):
     """``sim:``: physics and episode settings."""
 
-    dt: PosFloat = Field(0.02, description="Physics step [s].")
-    control_period: PosFloat = Field(0.1, description="Control period T [s] (paper: 10 Hz).")
+    dt: PosFloat = Field(0.02, le=1.0, description="Physics step [s] (at most 1 s).")
+    control_period: PosFloat = Field(
+        0.1, le=10.0, description="Control period T [s] (paper: 10 Hz; at most 10 s)."
+    )
     max_time: PosFloat = Field(600.0, description="Episode time limit [s] (truncation).")
     goal_tolerance: PosFloat = Field(0.2, description="Goal reached within this distance [m].")
     yaw_tolerance: PosFloat | None = Field(
@@ -248,6 +286,8 @@ class SimSpec(Config):
         ratio = self.control_period / self.dt
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
             raise ValueError("control_period must be a whole multiple of dt")
+        if ratio > MAX_SUBSTEPS:  # each control period would take ages to simulate
+            raise ValueError(f"control_period / dt must be at most {MAX_SUBSTEPS}")
         return self
 
     @property
@@ -256,13 +296,15 @@ class SimSpec(Config):
 
 
 class GlobalPathSpec(Config):
-    points: list[Vec2] | None = Field(
+    points: list[Point] | None = Field(
         None, min_length=2, description="Global path [[x, y], ...] [m]; planned if absent."
     )
     corner_radius: NonNegFloat = Field(
-        0.0, description="Round the corners of the points with arcs of this radius [m]."
+        0.0,
+        le=MAX_COORDINATE,
+        description="Round the corners of the points with arcs of this radius [m].",
     )
-    spacing: PosFloat = Field(0.05, description="Resampling spacing of the global path [m].")
+    spacing: Length = Field(0.05, description="Resampling spacing of the global path [m].")
 
 
 class ComponentSpec(BaseModel):
@@ -282,15 +324,23 @@ class ScenarioSpec(Config):
     name: Str = Field("scenario", description="Scenario name.")
     description: Str = Field("", description="Free text.")
     robot: RobotSpec = Field(default_factory=RobotSpec)
-    start: Pose2 = Field(description="Start pose [x, y, yaw] [m, m, rad].")
-    goal: tuple[Float, Float] | Pose2 = Field(description="Goal [x, y] or [x, y, yaw].")
+    start: PosePoint = Field(description="Start pose [x, y, yaw] [m, m, rad].")
+    goal: Point | PosePoint = Field(description="Goal [x, y] or [x, y, yaw].")
     global_path: GlobalPathSpec = Field(default_factory=GlobalPathSpec)
     world: WorldSpec = Field(default_factory=WorldSpec)
     sensor: SensorSpec = Field(default_factory=SensorSpec)
     sim: SimSpec = Field(default_factory=SimSpec)
     planner: ComponentSpec = Field(default_factory=ComponentSpec)
     controller: ComponentSpec = Field(default_factory=ComponentSpec)
-    seed: int = Field(0, strict=True, description="Default seed for noise and random worlds.")
+    safety: SafetyConfig = Field(
+        default_factory=SafetyConfig, description="The stack's safety layer (on by default)."
+    )
+    faults: FaultsConfig = Field(
+        default_factory=FaultsConfig, description="Faults injected into the episode (none)."
+    )
+    seed: int = Field(
+        0, strict=True, ge=0, description="Default seed for noise and random worlds (>= 0)."
+    )
 
 
 # ============================================================================ runtime
@@ -468,10 +518,25 @@ def build_scenario(spec: ScenarioSpec, *, source: FsPath | None = None) -> Scena
             global_path = Path(pts)
         except ValueError as exc:
             raise InputError(str(exc), source=src, field="global_path.points") from None
+        if global_path.length / spec.global_path.spacing > MAX_PATH_POINTS:
+            raise InputError(
+                f"the global path ({global_path.length:.4g} m) would have more than "
+                f"{MAX_PATH_POINTS} points at this spacing",
+                source=src,
+                field="global_path.spacing",
+            )
         global_path = global_path.resample(spec.global_path.spacing)
     elif grid is None and prior is None:
         # No map to plan on: the straight line from start to goal is the global path.
-        global_path = Path(np.vstack([start[:2], goal[:2]])).resample(spec.global_path.spacing)
+        line = Path(np.vstack([start[:2], goal[:2]]))
+        if line.length / spec.global_path.spacing > MAX_PATH_POINTS:
+            raise InputError(
+                f"the straight global path ({line.length:.4g} m) would have more than "
+                f"{MAX_PATH_POINTS} points at this spacing",
+                source=src,
+                field="global_path.spacing",
+            )
+        global_path = line.resample(spec.global_path.spacing)
     return Scenario(
         spec=spec,
         source=source,

@@ -35,7 +35,7 @@ def parse_yaml(text: str, *, source: str | Path | None = None) -> Any:
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = exc.problem or "invalid YAML"
         raise InputError(f"YAML syntax error: {problem}", source=source, field=where) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"YAML error: {exc}", source=source) from None
+    except yaml.YAMLError as exc:  # one line: the reader's messages span several
+        raise InputError(f"YAML error: {' '.join(str(exc).split())}", source=source) from None
     except RecursionError:
         raise InputError("YAML nested too deeply", source=source) from None

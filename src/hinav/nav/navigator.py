@@ -5,7 +5,12 @@ Each control cycle (SPEC section 0):
 1. the planning layer evaluates the collision risk on the global path ahead and, in
    obstacle-avoidance mode, picks a sub-goal and generates a local path with the DWA;
 2. the tracker follows the reference it was handed (global or local path), resetting its
-   horizons when a new reference arrives (Algorithm 1, line 9).
+   horizons when a new reference arrives (Algorithm 1, line 9);
+3. beyond the paper, the safety layer (:mod:`hinav.nav.safety`, when the stack has one)
+   checks the tracker's command over its stopping distance and slows or stops it, and
+   monitors the inputs for faults. Once it reports a fault (:attr:`CycleResult.fault`)
+   every command is a stop; an observation whose pose or velocity is not finite is never
+   handed to the planner or the tracker.
 
 The navigator is pure computation: it never touches the simulator.
 """
@@ -20,6 +25,7 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.nav.safety import Fault, SafetyLayer
 from hinav.nav.types import Mode, PlanningLayer, PlanOutput, Reference, Tracker, TrackerOutput
 
 
@@ -31,13 +37,16 @@ class CycleResult:
         command: ``(2,)`` the command sent to the robot (v [m/s], omega [rad/s]).
         plan: The planning layer's output (mode, reference, trace).
         tracker: The tracker's output (its command and info).
-        info: Scalars for the log from both layers.
+        info: Scalars for the log from both layers (and the safety layer's).
+        fault: The fault the safety layer detected (this cycle or before), or ``None``:
+            the command is a stop and the episode should end once the robot is at rest.
     """
 
     command: FloatArray
     plan: PlanOutput
     tracker: TrackerOutput
     info: dict[str, float | int | str] = field(default_factory=dict)
+    fault: Fault | None = None
 
     @property
     def mode(self) -> Mode:
@@ -55,27 +64,70 @@ class Navigator:
         planner: The local planning layer.
         tracker: The tracking controller.
         global_path: The global path.
+        safety: The safety layer run after the tracker, or ``None`` (the bare stack).
     """
 
-    def __init__(self, planner: PlanningLayer, tracker: Tracker, global_path: Path) -> None:
+    def __init__(
+        self,
+        planner: PlanningLayer,
+        tracker: Tracker,
+        global_path: Path,
+        safety: SafetyLayer | None = None,
+    ) -> None:
         self.planner = planner
         self.tracker = tracker
         self.global_path = global_path
+        self.safety = safety
         self.reset()
 
     def reset(self) -> None:
         self.planner.reset(self.global_path)
         self.tracker.reset()
+        if self.safety is not None:
+            self.safety.reset()
+        self._last_plan: PlanOutput | None = None
 
     def step(self, obs: Observation, *, trace: bool = False) -> CycleResult:
         """Plan and track for one cycle; ``trace`` asks the planner for its decision trace."""
-        plan = self.planner.plan(obs, trace=trace)
-        out = self.tracker.track(obs, plan.reference)
+        safety = self.safety
+        usable = bool(np.all(np.isfinite(obs.pose)) and np.all(np.isfinite(obs.velocity)))
+        if safety is not None and (safety.faulted or not usable):
+            plan, out = self._idle(trace)  # nothing to plan on: the safety layer stops
+        else:
+            plan = self.planner.plan(obs, trace=trace)
+            out = self.tracker.track(obs, plan.reference)
+            self._last_plan = plan
         command = np.asarray(out.command, dtype=float)
         info: dict[str, float | int | str] = {}
         info.update(plan.info)
         info.update(out.info)
-        return CycleResult(command=command, plan=plan, tracker=out, info=info)
+        fault = None
+        if safety is not None:
+            verdict = safety.guard(obs, command, out.info)
+            command = verdict.command
+            info.update(verdict.info())
+            fault = verdict.fault
+        return CycleResult(command=command, plan=plan, tracker=out, info=info, fault=fault)
+
+    def _idle(self, trace: bool) -> tuple[PlanOutput, TrackerOutput]:
+        """The last plan (or a stop on the global path) and a zero tracker output."""
+        plan = self._last_plan
+        if plan is None:
+            ref = Reference(
+                path=self.global_path,
+                kind="global",
+                version=0,
+                speed=0.0,
+                goal=np.asarray(self.global_path.end, dtype=float),
+            )
+            plan = PlanOutput(mode=Mode.NOMINAL, reference=ref)
+        plan = PlanOutput(
+            mode=plan.mode, reference=plan.reference, trace={} if trace else None, info={}
+        )
+        return plan, TrackerOutput(command=np.zeros(2))
 
     def describe(self) -> dict[str, Any]:
-        return {"planner": self.planner.name, "tracker": self.tracker.name}
+        out = {"planner": self.planner.name, "tracker": self.tracker.name}
+        if self.safety is not None:
+            out["safety"] = self.safety.name
+        return out

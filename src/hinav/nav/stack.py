@@ -3,6 +3,8 @@
 The default stack of ``hinav run`` is :data:`DEFAULT_PLANNER` + :data:`DEFAULT_CONTROLLER`.
 Parameters come from the scenario's ``planner:`` / ``controller:`` sections when those
 sections name the chosen component (or name none), and can be overridden by the caller.
+Every stack ends in the safety layer (:mod:`hinav.nav.safety`) configured by the
+scenario's ``safety:`` section, which is on unless that section says ``enabled: false``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from hinav.errors import InputError, PlanningError
 from hinav.io.scenario import ComponentSpec, Scenario
 from hinav.nav.navigator import Navigator
 from hinav.nav.registry import CONTROLLERS, PLANNERS
+from hinav.nav.safety import make_safety
 from hinav.nav.types import StackContext
 
 DEFAULT_PLANNER = "improved-dwa"
@@ -97,7 +100,8 @@ def build_navigator(
     global_path: Path | None = None,
     seed: int = 0,
 ) -> Navigator:
-    """A ready :class:`Navigator` for ``scenario`` with the named components."""
+    """A ready :class:`Navigator` for ``scenario`` with the named components, followed by
+    the safety layer of the scenario's ``safety:`` section (on by default)."""
     load_components()
     p_name, c_name = chosen_names(scenario, planner, controller)
     p_factory = PLANNERS.get(p_name, field="planner.name")
@@ -106,4 +110,5 @@ def build_navigator(
     context = build_context(scenario, path, seed)
     layer = p_factory(_params(scenario.spec.planner, p_name, planner_params), context)
     tracker = c_factory(_params(scenario.spec.controller, c_name, controller_params), context)
-    return Navigator(layer, tracker, path)
+    safety = make_safety(scenario.spec.safety, context, layer)
+    return Navigator(layer, tracker, path, safety=safety)

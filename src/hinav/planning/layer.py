@@ -92,7 +92,9 @@ class PlannerConfig(Config):
     )
     end_slack: PosFloat = Field(0.4, description="Local path nearly used up: this much left [m].")
     join_length: NonNegFloat = Field(
-        0.6, description="Global path appended after the sub-goal for a smooth hand-over [m]."
+        0.6,
+        le=100.0,
+        description="Global path appended after the sub-goal for a smooth hand-over [m].",
     )
     max_attempts: PosInt = Field(3, description="Sub-goal candidates tried per replan [-].")
     retry_period: PosFloat = Field(0.5, description="Wait after a failed replan [s].")
@@ -116,7 +118,9 @@ class PlannerConfig(Config):
         "direct local path reaches a sub-goal (beyond the paper; false: the paper's DWA).",
     )
     via_offsets: PosFloat = Field(
-        1.5, description="Largest lateral offset from the global path for a via point [m]."
+        1.5,
+        le=100.0,
+        description="Largest lateral offset from the global path for a via point [m].",
     )
     track_moving: Bool = Field(
         True,

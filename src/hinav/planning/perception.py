@@ -113,6 +113,11 @@ class ObstacleView:
         return ClearanceField(self, np.asarray(center, dtype=float)[:2], half_size, resolution)
 
 
+MAX_FIELD_CELLS = 2000
+"""Cells per side of the largest local grid; a larger one is not built (the KD-tree
+answers every query exactly instead)."""
+
+
 class ClearanceField:
     """Fast distance-to-nearest-obstacle queries in a square around a centre.
 
@@ -128,12 +133,12 @@ class ClearanceField:
     ) -> None:
         self.view = view
         self.resolution = float(resolution)
-        n = max(int(np.ceil(2.0 * half_size / resolution)), 1)
+        n = max(int(np.ceil(min(2.0 * half_size / resolution, MAX_FIELD_CELLS))), 1)
         self.size = n
         self.origin = np.asarray(center, dtype=float) - 0.5 * n * resolution
         pts = view.points
         self._nearest_index: np.ndarray | None = None
-        if len(pts):
+        if len(pts) and 2.0 * half_size / resolution <= MAX_FIELD_CELLS:
             ij = np.floor((pts - self.origin) / resolution).astype(np.int64)
             inside = np.all((ij >= 0) & (ij < n), axis=1)
             if np.any(inside):

@@ -155,8 +155,12 @@ class AdaptiveSubgoalConfig(Config):
         1.0,
         description="tau_path: past this far into the current sub-path, Gamma is the next one [m].",
     )
-    radius: PosFloat = Field(2.0, description="Candidate radius around the robot [m] (Alg. 1).")
-    spacing: PosFloat = Field(0.1, description="Spacing of the candidates along the path [m].")
+    radius: PosFloat = Field(
+        2.0, le=100.0, description="Candidate radius around the robot [m] (Alg. 1)."
+    )
+    spacing: PosFloat = Field(
+        0.1, ge=0.005, description="Spacing of the candidates along the path [m]."
+    )
     obstacle_threshold: PosFloat = Field(
         0.35, description="tau_ob: candidates this close to an obstacle cost ob_max [m]."
     )

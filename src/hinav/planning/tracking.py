@@ -44,8 +44,12 @@ class TrackingConfig(Config):
     smoothing: UnitFloat = Field(
         0.5, description="Weight of the newest velocity estimate in the average [-]."
     )
-    horizon: PosFloat = Field(2.0, description="Sweep moving clusters this far ahead [s].")
-    sweep_step: PosFloat = Field(0.1, description="Spacing of the swept copies [m].")
+    horizon: PosFloat = Field(
+        2.0, le=10.0, description="Sweep moving clusters this far ahead [s] (<= 10)."
+    )
+    sweep_step: PosFloat = Field(
+        0.1, ge=0.01, description="Spacing of the swept copies [m] (>= 0.01)."
+    )
     baseline: PosFloat = Field(0.8, description="Compare with the scan this long ago [s].")
     displacement: PosFloat = Field(
         0.1, description="A point farther than this from the old scan has moved [m]."

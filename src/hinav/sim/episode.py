@@ -1,4 +1,11 @@
-"""Run one episode: a scenario, a navigation stack, a seed -> log, metrics, trace."""
+"""Run one episode: a scenario, a navigation stack, a seed -> log, metrics, trace.
+
+The log's pose, velocity, tracking errors and clearance are the robot's true ones (the
+simulator's); with faults configured the pose the stack was given is logged too
+(``est_x``, ``est_y``, ``est_yaw``) with the faults of each cycle (``fault_*``). When the
+stack's safety layer reports a fault, its stop commands are applied until the robot is at
+rest and the episode ends with the fault's status (``sensor_fault``, ...).
+"""
 
 from __future__ import annotations
 
@@ -12,13 +19,17 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.control.reference import ProjectionTracker
 from hinav.core.path import Path
+from hinav.errors import InputError
 from hinav.io.scenario import Scenario
 from hinav.nav.navigator import CycleResult, Navigator
 from hinav.nav.stack import build_navigator, chosen_names, resolve_global_path
 from hinav.nav.types import Mode
 from hinav.sim.log import EpisodeLog, LogRecorder
 from hinav.sim.metrics import episode_metrics
-from hinav.sim.simulator import Simulator
+from hinav.sim.simulator import Simulator, Status
+
+FAULT_STOP_TIMEOUT = 15.0
+"""[s] after a detected fault the episode ends at the latest (normally once at rest)."""
 
 
 @dataclass
@@ -75,6 +86,8 @@ def run_episode(
         on_cycle: Called with the simulation time after every cycle (progress bars).
     """
     seed = scenario.spec.seed if seed is None else int(seed)
+    if seed < 0:  # numpy's SeedSequence takes non-negative integers only
+        raise InputError(f"must be an integer >= 0, got {seed}", field="seed")
     p_name, c_name = chosen_names(scenario, planner, controller)
     global_path = resolve_global_path(scenario)
     nav = build_navigator(
@@ -95,7 +108,11 @@ def run_episode(
     local_paths: list[tuple[float, FloatArray]] = []
     odometer = 0.0
     last_version = -1
+    faults = sim.faults
+    fail_next = getattr(nav.tracker, "fail_next", None)
     while True:
+        if faults.tracker_failures(obs.time) and fail_next is not None:
+            fail_next(1)  # an injected MPC failure or deadline miss, through the tracker's hook
         t0 = _time.perf_counter()
         cycle = nav.step(obs, trace=trace)
         control_ms = 1e3 * (_time.perf_counter() - t0)
@@ -103,7 +120,11 @@ def run_episode(
         if ref.kind == "local" and ref.version != last_version:
             local_paths.append((obs.time, ref.path.points.copy()))
         last_version = ref.version
-        row = _row(obs, cycle, ref_proj, global_proj, global_path, sim.clearance())
+        row = _row(
+            obs.time, sim.pose, sim.velocity, cycle, ref_proj, global_proj, global_path,
+            sim.clearance(),
+        )  # fmt: skip
+        row.update(faults.cycle_info())
         timing = {"control_ms": control_ms}
         for k, v in cycle.info.items():
             if k.endswith("_ms") and isinstance(v, float):
@@ -125,6 +146,12 @@ def run_episode(
             on_cycle(sim.time)
         if terminated or truncated:
             break
+        fault = cycle.fault
+        if fault is not None and (
+            bool(np.all(np.abs(sim.velocity) < 1e-9)) or sim.time - fault.time >= FAULT_STOP_TIMEOUT
+        ):  # stopped safely on a detected fault: the episode ends with its status
+            sim.end_episode(Status(str(fault.kind)), fault.reason)
+            break
     status = str(sim.status)
     meta = {
         "scenario": scenario.name,
@@ -134,7 +161,12 @@ def run_episode(
         "status": status,
         "collision_reason": sim.collision_reason,
         "final_pose": sim.pose.tolist(),
+        "safety_enabled": nav.safety is not None,
     }
+    if sim.end_reason:
+        meta["end_reason"] = sim.end_reason
+    if faults.active:
+        meta["faults"] = scenario.spec.faults.model_dump(mode="json")
     log = recorder.build(meta)
     metrics = episode_metrics(
         log,
@@ -148,6 +180,11 @@ def run_episode(
     )
     if sim.collision_reason:
         metrics["collision_reason"] = sim.collision_reason
+    metrics["safety_enabled"] = nav.safety is not None
+    if sim.end_reason:
+        metrics["end_reason"] = sim.end_reason
+    if faults.active:
+        metrics["faults"] = ",".join(scenario.spec.faults.kinds())
     return EpisodeResult(
         status=status,
         metrics=metrics,
@@ -163,24 +200,26 @@ def run_episode(
 
 
 def _row(
-    obs: Any,
+    time: float,
+    pose: FloatArray,
+    velocity: FloatArray,
     cycle: CycleResult,
     ref_proj: ProjectionTracker,
     global_proj: ProjectionTracker,
     global_path: Path,
     clearance: float,
 ) -> dict[str, float | int | str]:
+    """The log row of one cycle at the robot's true ``pose`` (3,) and ``velocity`` (2,)."""
     ref = cycle.reference
-    gp = global_proj.project(global_path, obs.pose, 0)
-    rp = gp if ref.kind == "global" else ref_proj.project(ref.path, obs.pose, ref.version)
-    pose = obs.pose
+    gp = global_proj.project(global_path, pose, 0)
+    rp = gp if ref.kind == "global" else ref_proj.project(ref.path, pose, ref.version)
     return {
-        "t": obs.time,
+        "t": time,
         "x": pose[0],
         "y": pose[1],
         "yaw": pose[2],
-        "v": obs.velocity[0],
-        "omega": obs.velocity[1],
+        "v": velocity[0],
+        "omega": velocity[1],
         "cmd_v": cycle.command[0],
         "cmd_omega": cycle.command[1],
         "mode": 1.0 if cycle.mode is Mode.AVOIDANCE else 0.0,

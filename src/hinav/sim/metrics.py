@@ -21,8 +21,11 @@ METRIC_KEYS = (
     "mean_error_y_global", "max_lateral_error_global", "min_clearance_m",
     "time_near_obstacles_pct", "control_ms_mean", "control_ms_p95", "control_ms_max",
     "path_smoothness", "velocity_smoothness", "avoidance_time_s", "mode_switches",
-    "cycles",
+    "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
 )  # fmt: skip
+
+SAFETY_ACTIONS = ("none", "slow", "stop", "evade")
+"""Values of the log's ``safety`` column (:class:`~hinav.nav.safety.SafetyAction`)."""
 
 
 def _finite(x: float) -> float | None:
@@ -48,7 +51,8 @@ def episode_metrics(
 
     Returns:
         A JSON-ready dict with at least the keys of :data:`METRIC_KEYS`; values that do
-        not exist for the episode (no cycles) are ``None``.
+        not exist for the episode (no cycles) are ``None``. ``safety_*`` count the safety
+        layer's interventions (:func:`safety_metrics`).
     """
     n = len(log)
     out: dict[str, Any] = {
@@ -97,4 +101,39 @@ def episode_metrics(
     mode = log["mode"]
     out["avoidance_time_s"] = float(np.sum(dt[mode > 0.5]))
     out["mode_switches"] = int(np.count_nonzero(np.diff(mode) != 0))
+    out.update(safety_metrics(log, dt))
     return out
+
+
+def _runs(mask: np.ndarray) -> int:
+    """Number of runs of consecutive ``True`` in a boolean array."""
+    m = np.asarray(mask, dtype=bool)
+    return int(np.count_nonzero(m[1:] & ~m[:-1]) + (1 if len(m) and m[0] else 0))
+
+
+def safety_metrics(log: EpisodeLog, dt: np.ndarray) -> dict[str, Any]:
+    """The safety layer's interventions (:mod:`hinav.nav.safety`), from the log's ``safety``
+    column: ``safety_slowdowns``, ``safety_stops`` and ``safety_evasions`` count the
+    interventions (runs of consecutive cycles that slowed, stopped or replaced the command
+    to evade a moving obstacle), ``safety_time_s`` the time [s] with any of them. All 0
+    without a safety layer.
+
+    Args:
+        log: The per-cycle log.
+        dt: ``(N,)`` duration of each cycle [s].
+    """
+    if "safety" not in log.columns or "safety" not in log.legends:
+        return {
+            "safety_slowdowns": 0,
+            "safety_stops": 0,
+            "safety_evasions": 0,
+            "safety_time_s": 0.0,
+        }
+    actions = np.array(log.decoded("safety"))
+    slow, stop, evade = actions == "slow", actions == "stop", actions == "evade"
+    return {
+        "safety_slowdowns": _runs(slow),
+        "safety_stops": _runs(stop),
+        "safety_evasions": _runs(evade),
+        "safety_time_s": float(np.sum(dt[slow | stop | evade])),
+    }

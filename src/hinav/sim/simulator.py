@@ -11,6 +11,12 @@ the world bounds. The lidar is read at the end of each control period.
 
 ``terminated`` means the task is over (goal reached or collision); ``truncated`` means the
 time limit or the progress checker (``stuck``) ended the episode.
+
+Faults (the scenario's ``faults:``) are applied by a :class:`~hinav.sim.faults.
+FaultInjector` at the places they would enter on a robot: the observation (scan and pose
+estimate), the drive (delay, saturation), the motion (slip) and the world (an obstacle
+appearing in front of the robot). The stack may detect a fault and stop; the episode loop
+then ends the episode with :meth:`Simulator.end_episode` and one of the fault statuses.
 """
 
 from __future__ import annotations
@@ -29,16 +35,34 @@ from hinav.core.observation import Observation
 from hinav.core.world import Snapshot
 from hinav.errors import NumericalError
 from hinav.io.scenario import Scenario
+from hinav.sim.faults import FaultInjector
 
 
 class Status(StrEnum):
-    """How an episode ended (``running`` while it goes on)."""
+    """How an episode ended (``running`` while it goes on); the values are a public
+    contract (``metrics.json``'s ``status``): added to, never renamed."""
 
     RUNNING = "running"
     SUCCEEDED = "succeeded"
     COLLIDED = "collided"
     TIMEOUT = "timeout"
     STUCK = "stuck"
+    # the stack detected a fault and stopped safely (hinav.nav.safety.FaultKind)
+    SENSOR_FAULT = "sensor_fault"  # no valid scan for too long
+    LOCALIZATION_FAULT = "localization_fault"  # a pose estimate not finite, or jumping
+    ACTUATION_FAULT = "actuation_fault"  # the drive does not follow the commands
+    CONTROLLER_FAULT = "controller_fault"  # the tracker kept failing
+
+
+FAULT_STATUSES = frozenset(
+    {
+        Status.SENSOR_FAULT,
+        Status.LOCALIZATION_FAULT,
+        Status.ACTUATION_FAULT,
+        Status.CONTROLLER_FAULT,
+    }
+)
+"""The statuses of an episode the stack ended with a safe stop on a detected fault."""
 
 
 @dataclass
@@ -83,8 +107,13 @@ class Simulator:
         self.time = 0.0
         self.status = Status.RUNNING
         self.collision_reason: str | None = None
+        self.end_reason: str | None = None
         self._last_distance = 0.0
         self._snap: Snapshot | None = None
+        self._snap_key: tuple[float, tuple[int, ...]] | None = None
+        self.faults = FaultInjector(
+            scenario.spec.faults, scenario.robot, scenario.spec.sim.control_period
+        )
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None) -> tuple[Observation, dict[str, Any]]:
@@ -96,11 +125,15 @@ class Simulator:
         if seed is None:
             seed = self.scenario.spec.seed
         self._rng = np.random.default_rng(np.random.SeedSequence(seed))
+        self.faults.reset(seed)
         self.pose = np.array(self.scenario.start, dtype=float)
         self.velocity = np.zeros(2)
         self.time = 0.0
         self.status = Status.RUNNING
         self.collision_reason = None
+        self.end_reason = None
+        self._snap = None
+        self._snap_key = None
         self._progress.reset(self.pose, 0.0)
         self._last_distance = self.distance_to_goal()
         obs = self._observe()
@@ -118,8 +151,9 @@ class Simulator:
         if self.status is not Status.RUNNING:
             raise RuntimeError("step() after the episode ended; call reset()")
         cmd = self.robot.model.saturate(cmd)
+        self.faults.begin_period(self.time, self.pose)
         for _ in range(self.settings.substeps):
-            self._physics_step(cmd)
+            self._physics_step(self.faults.command(cmd, self.time))
             if self.status is not Status.RUNNING:
                 break
         if self.status is Status.RUNNING:
@@ -149,7 +183,9 @@ class Simulator:
         v = v + float(np.clip(dv, -a * dt, a * dt))
         w = w + float(np.clip(cmd[1] - w, -lim.max_yaw_accel * dt, lim.max_yaw_accel * dt))
         self.velocity = self.robot.model.saturate(np.array([v, w]))
-        self.pose = self.robot.model.step(self.pose, self.velocity, dt)
+        slip = self.faults.motion_scale  # the body moves less than the wheels turn
+        motion = self.velocity if slip == 1.0 else slip * self.velocity
+        self.pose = self.robot.model.step(self.pose, motion, dt)
         self.pose[2] = float(wrap_angle(self.pose[2]))
         self.time = round(self.time + dt, 9)
         snap = self._snapshot()
@@ -161,6 +197,18 @@ class Simulator:
             self.collision_reason = "hit an obstacle"
         elif self.goal_reached():
             self.status = Status.SUCCEEDED
+
+    def end_episode(self, status: Status, reason: str) -> None:
+        """End a running episode with ``status`` (a fault the stack detected and stopped on).
+
+        Raises:
+            ValueError: ``status`` is not one of :data:`FAULT_STATUSES`.
+        """
+        if status not in FAULT_STATUSES:
+            raise ValueError(f"end_episode() takes a fault status, not {status!r}")
+        if self.status is Status.RUNNING:
+            self.status = status
+            self.end_reason = reason
 
     def goal_reached(self) -> bool:
         goal = self.scenario.goal
@@ -178,17 +226,21 @@ class Simulator:
         return float(clearance(self.robot.footprint, self.pose, self._snapshot()))
 
     def _snapshot(self) -> Snapshot:
-        """The world at the current time (built once per instant)."""
-        if self._snap is None or self._snap.time != self.time:
-            self._snap = self.world.snapshot(self.time)
+        """The world at the current time (built once per instant), injected obstacles too."""
+        world = self.faults.world(self.world, self.time)
+        key = (self.time, self.faults.world_version)
+        if self._snap is None or self._snap_key != key:
+            self._snap = world.snapshot(self.time)
+            self._snap_key = key
         return self._snap
 
     # ------------------------------------------------------------------ sensing
     def _observe(self) -> Observation:
         scan = self.scan()
-        return Observation(
+        obs = Observation(
             time=self.time, pose=self.pose.copy(), velocity=self.velocity.copy(), scan=scan
         )
+        return self.faults.observe(obs)
 
     def scan(self) -> Scan:
         return self.lidar.scan(self._snapshot(), self.pose, self._rng, time=self.time)
@@ -199,6 +251,7 @@ class Simulator:
             "time": self.time,
             "distance_to_goal": self.distance_to_goal(),
             "collision_reason": self.collision_reason,
+            "end_reason": self.end_reason,
         }
 
     @property

@@ -77,7 +77,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
-from hinav.config import Config, Float, NonNegFloat, PosFloat, PosInt, Str, UnitFloat, validate
+from hinav.config import Config, NonNegFloat, PosFloat, PosInt, Str, UnitFloat, validate
 from hinav.control.mpc import casadi_backend as _casadi_backend  # noqa: F401  (registers)
 from hinav.control.mpc import osqp_backend as _osqp_backend  # noqa: F401  (registers)
 from hinav.control.mpc.adaptive import AdaptationConfig, AdaptiveStep, adapt
@@ -102,6 +102,10 @@ from hinav.core.observation import Observation
 from hinav.nav.registry import CONTROLLERS
 from hinav.nav.types import Reference, StackContext, TrackerOutput
 
+MAX_HORIZON = 50
+"""[steps] Longest horizon: one solver is built per horizon, and beyond this the builds
+take minutes (the paper's range is 5 .. 20)."""
+
 
 class MPCConfig(Config):
     """Parameters shared by both MPC trackers."""
@@ -110,11 +114,11 @@ class MPCConfig(Config):
     backend_options: dict[str, Any] = Field(
         default_factory=dict, description="Options of the backend (its own model) [-]."
     )
-    state_weights: tuple[Float, Float, Float] = Field(
+    state_weights: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = Field(
         (0.8, 0.8, 0.8), description="Diagonal of Q on (x, y, yaw) (Table 1: 0.8) [-]."
     )
-    input_weights: tuple[Float, Float] = Field(
-        (0.2, 0.2), description="Diagonal of R on (v, omega) (Table 1: 0.2) [-]."
+    input_weights: tuple[PosFloat, PosFloat] = Field(
+        (0.2, 0.2), description="Diagonal of R on (v, omega) (Table 1: 0.2; > 0) [-]."
     )
     deadline_ms: PosFloat | None = Field(
         50.0, description="Wall-clock budget of a solve; a miss falls back [ms]."
@@ -129,9 +133,13 @@ class MPCConfig(Config):
 class StandardMPCConfig(MPCConfig):
     """The paper's standard MPC baseline: fixed horizons, nearest-point reference."""
 
-    horizon: PosInt = Field(10, description="Prediction horizon Np (paper: 10) [steps].")
+    horizon: PosInt = Field(
+        10, le=MAX_HORIZON, description="Prediction horizon Np (paper: 10; <= 50) [steps]."
+    )
     control_horizon: PosInt | None = Field(
-        None, description="Control horizon Nc; None: Nc = Np (the paper gives none) [steps]."
+        None,
+        le=MAX_HORIZON,
+        description="Control horizon Nc; None: Nc = Np (the paper gives none) [steps].",
     )
 
     @model_validator(mode="after")
@@ -144,8 +152,8 @@ class StandardMPCConfig(MPCConfig):
 class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
     """The proposed MPC: curvature-adaptive reference point and horizons (eqs. 24-33)."""
 
-    np_min: PosInt = Field(5, description="Np_min (Table 1: 5) [steps].")
-    np_max: PosInt = Field(20, description="Np_max (Table 1: 20) [steps].")
+    np_min: PosInt = Field(5, le=MAX_HORIZON, description="Np_min (Table 1: 5) [steps].")
+    np_max: PosInt = Field(20, le=MAX_HORIZON, description="Np_max (Table 1: 20; <= 50) [steps].")
     horizon_ratio: UnitFloat = Field(0.4, description="mu of Nc = ceil(mu Np) (Table 1) [-].")
 
     @model_validator(mode="after")

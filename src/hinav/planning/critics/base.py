@@ -21,7 +21,7 @@ class CriticParams(Config):
         "al.'s dist(v, w)) or smallest clearance along its rollout (clearance, SPEC).",
     )
     obstacle_range: PosFloat = Field(
-        1.5, description="tau_obs: d_obs beyond which obdist saturates [m]."
+        1.5, le=100.0, description="tau_obs: d_obs beyond which obdist saturates [m]."
     )
     obstacle_max: PosFloat = Field(
         1.5, description="d_max: obdist of a trajectory with d_obs >= tau_obs [m]."

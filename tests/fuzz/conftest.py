@@ -1,0 +1,36 @@
+"""Fuzz tests: a memory cap for the session, and how many inputs each path was tried with."""
+
+from __future__ import annotations
+
+import resource
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+from _fuzzlib import ACCEPTED, SESSION_MEMORY_MB, TRIED, _vm_size
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _memory_cap() -> Iterator[None]:
+    """Cap the address space while fuzzing (a runaway allocation fails with MemoryError
+    instead of exhausting a shared machine)."""
+    limits = resource.getrlimit(resource.RLIMIT_AS)
+    base = _vm_size()
+    if base:
+        soft = base + int(SESSION_MEMORY_MB * 2**20)
+        if limits[1] != resource.RLIM_INFINITY:
+            soft = min(soft, limits[1])
+        resource.setrlimit(resource.RLIMIT_AS, (soft, limits[1]))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, limits)
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    if not TRIED:
+        return
+    terminalreporter.section("fuzzed inputs per input path")
+    for path, n in sorted(TRIED.items()):
+        terminalreporter.write_line(f"{path}: {n} ({ACCEPTED[path]} accepted)")
+    terminalreporter.write_line(f"total: {sum(TRIED.values())}")

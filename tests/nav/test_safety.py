@@ -1,0 +1,508 @@
+"""The safety layer: stopping rollouts, slow/stop/evade decisions, the fault monitor."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from hinav.bench.soak import require_safety
+from hinav.bench.suites import Method, SmokeWorld, Suite, stack
+from hinav.config import validate
+from hinav.core.collision import points_clearance
+from hinav.core.lidar import Scan
+from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
+from hinav.core.observation import Observation
+from hinav.core.path import Path
+from hinav.errors import InputError
+from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.nav.navigator import Navigator
+from hinav.nav.safety import (
+    FaultKind,
+    SafetyAction,
+    SafetyConfig,
+    SafetyLayer,
+    drive_response,
+    stopping_rollouts,
+)
+from hinav.nav.stack import build_navigator
+from hinav.nav.types import Mode, PlanOutput, Reference, StackContext, TrackerOutput
+from hinav.planning.tracking import MovingObstacleTracker, Track
+from hinav.sim.episode import run_episode
+from hinav.sim.simulator import Simulator
+
+PERIOD = 0.1  # [s]
+
+
+def context(robot: Robot | None = None) -> StackContext:
+    robot = robot or Robot(model=Unicycle(), footprint=Footprint.circle(0.15))
+    path = Path(np.array([[0.0, 0.0], [10.0, 0.0]]))
+    return StackContext(
+        robot=robot, global_path=path, goal=np.array([10.0, 0.0]), control_period=PERIOD
+    )
+
+
+def scan_of(points: np.ndarray, pose: np.ndarray, time: float = 0.0) -> Scan:
+    """A scan whose hits are the world ``points`` (N, 2), seen from ``pose``."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    d = p - pose[:2]
+    angles = np.arctan2(d[:, 1], d[:, 0]) - pose[2]
+    angles = np.mod(angles + np.pi, 2 * np.pi) - np.pi
+    order = np.argsort(angles)
+    return Scan(
+        time=time,
+        pose=pose,
+        sensor_pose=pose,
+        angles=angles[order],
+        ranges=np.hypot(d[:, 0], d[:, 1])[order],
+        range_max=5.0,
+    )
+
+
+def wall(x: float, y0: float = -1.0, y1: float = 1.0) -> np.ndarray:
+    """Points every centimetre along the line x = ``x``."""
+    ys = np.arange(y0, y1 + 1e-9, 0.01)
+    return np.column_stack([np.full_like(ys, x), ys])
+
+
+def observe(
+    points: np.ndarray,
+    pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    velocity: tuple[float, float] = (0.3, 0.0),
+    time: float = 0.0,
+    scan_time: float | None = None,
+) -> Observation:
+    p = np.array(pose, dtype=float)
+    scan = scan_of(points, p, time if scan_time is None else scan_time)
+    return Observation(time=time, pose=p, velocity=np.array(velocity, dtype=float), scan=scan)
+
+
+def layer(**over: Any) -> SafetyLayer:
+    return SafetyLayer(validate(SafetyConfig, over), context())
+
+
+# ============================================================================ physics
+
+
+def test_drive_response_is_the_simulators_drive() -> None:
+    spec = validate(
+        ScenarioSpec,
+        {
+            "start": [0.0, 0.0, 0.0],
+            "goal": [50.0, 0.0],
+            "world": {"bounds": [-60, -60, 60, 60]},
+            "sim": {"dt": 0.1, "control_period": 0.1},
+        },
+    )
+    sim = Simulator(build_scenario(spec))
+    sim.reset(seed=0)
+    rng = np.random.default_rng(0)
+    model = sim.robot.model
+    for _ in range(50):
+        cmd = rng.uniform([-0.1, -1.5], [0.5, 1.5])
+        before = sim.velocity.copy()
+        sim.step(cmd)
+        expected = drive_response(model, before, model.saturate(cmd), 0.1)
+        np.testing.assert_allclose(sim.velocity, expected, atol=1e-12)
+
+
+def test_braking_from_full_speed_takes_v_squared_over_two_a() -> None:
+    model = Unicycle()  # 0.3 m/s, 0.5 m/s^2
+    poses = stopping_rollouts(
+        model, np.zeros(3), np.array([0.3, 0.0]), np.zeros((1, 2)), hold=0.0, step=0.05, steps=20
+    )
+    assert poses[0, -1, 0] == pytest.approx(0.3**2 / (2 * 0.5), abs=1e-12)
+
+
+def test_the_command_is_held_for_the_reaction_time_then_brakes() -> None:
+    model = Unicycle()
+    poses = stopping_rollouts(
+        model,
+        np.zeros(3),
+        np.array([0.3, 0.0]),
+        np.array([[0.3, 0.0]]),
+        hold=0.2,
+        step=0.05,
+        steps=20,
+    )
+    assert poses[0, -1, 0] == pytest.approx(0.3 * 0.2 + 0.09, abs=1e-12)
+
+
+def test_rollouts_follow_the_simulated_robot_within_5_mm() -> None:
+    """The rollout against the simulator's own physics (dt = 0.02 s)."""
+    rng = np.random.default_rng(3)
+    for model in (Unicycle(), Unicycle(limits=RobotLimits(min_speed=-0.2, max_decel=1.0))):
+        spec = validate(
+            ScenarioSpec,
+            {
+                "start": [0.0, 0.0, 0.0],
+                "goal": [50.0, 0.0],
+                "robot": {"min_speed": model.limits.min_speed, "max_decel": model.limits.max_decel},
+                "world": {"bounds": [-60, -60, 60, 60]},
+            },
+        )
+        sim = Simulator(build_scenario(spec))
+        for _ in range(20):
+            sim.reset(seed=0)
+            v0 = model.saturate(rng.uniform([-0.2, -1.0], [0.3, 1.0]))
+            cmd = rng.uniform([-0.3, -1.2], [0.4, 1.2])
+            sim.velocity = v0.copy()
+            poses = stopping_rollouts(
+                sim.robot.model, np.zeros(3), v0, cmd[None], hold=0.2, step=0.05, steps=20
+            )
+            sim.step(cmd)  # 0.1 s
+            sim.step(cmd)  # 0.2 s: the command held
+            for k in range(8):  # then braking
+                sim.step(np.zeros(2))
+                np.testing.assert_allclose(sim.pose[:2], poses[0, 4 + 2 * (k + 1), :2], atol=5e-3)
+
+
+# ============================================================================ decisions
+
+
+def test_a_clear_road_is_left_alone() -> None:
+    verdict = layer().guard(observe(wall(3.0)), np.array([0.3, 0.2]))
+    assert verdict.action is SafetyAction.NONE
+    np.testing.assert_array_equal(verdict.command, [0.3, 0.2])
+    assert verdict.clearance > 1.0
+
+
+def test_an_obstacle_within_the_stopping_distance_slows_then_stops() -> None:
+    sl = layer()
+    # full speed needs 0.3 * 0.2 + 0.09 = 0.15 m plus the margin to stop: 0.17 m is too few
+    slow = sl.guard(observe(wall(0.15 + 0.17)), np.array([0.3, 0.0]))
+    assert slow.action is SafetyAction.SLOW and slow.reason == "obstacle"
+    assert 0.0 < slow.scale < 1.0
+    assert slow.clearance >= sl.margin
+    # the command actually sent keeps the margin over its own stopping rollout
+    poses = stopping_rollouts(
+        sl.model, np.zeros(3), np.array([0.3, 0.0]), slow.command[None], **_roll(sl)
+    )
+    assert points_clearance(sl.footprint, poses, wall(0.32)).min() >= sl.margin - 1e-9
+    # at rest 1 cm from a wall: any move towards it is refused
+    stop = layer().guard(observe(wall(0.16), velocity=(0.0, 0.0)), np.array([0.3, 0.0]))
+    assert stop.action is SafetyAction.STOP
+    np.testing.assert_array_equal(stop.command, [0.0, 0.0])
+
+
+def _roll(sl: SafetyLayer) -> dict[str, Any]:
+    return {"hold": sl.hold, "step": sl.step, "steps": sl.steps}
+
+
+def test_slowing_keeps_the_curvature() -> None:
+    verdict = layer().guard(observe(wall(0.31)), np.array([0.3, 0.4]))
+    assert verdict.action is SafetyAction.SLOW
+    assert verdict.command[1] / verdict.command[0] == pytest.approx(0.4 / 0.3)
+
+
+def test_a_lone_phantom_point_is_not_an_obstacle() -> None:
+    lone = np.array([[0.17, 0.0]])  # 2 cm ahead of the disc
+    rest = (0.0, 0.0)
+    assert layer().guard(observe(lone, velocity=rest), np.array([0.3, 0.0])).action is (
+        SafetyAction.NONE
+    )
+    pair = np.array([[0.17, 0.0], [0.17, 0.02]])
+    near = layer().guard(observe(pair, velocity=rest), np.array([0.3, 0.0]))
+    assert near.action is not SafetyAction.NONE
+    every = layer(min_neighbors=0).guard(observe(lone, velocity=rest), np.array([0.3, 0.0]))
+    assert every.action is not SafetyAction.NONE
+
+
+def test_the_polygon_footprint_is_checked_exactly_when_turning() -> None:
+    """A 0.6 m x 0.3 m robot 3 cm beside a post at its front corner: driving on does not
+    come closer, turning in place sweeps the corner into it."""
+    robot = Robot(model=Unicycle(), footprint=Footprint.rectangle(0.6, 0.3))
+    sl = SafetyLayer(SafetyConfig(), context(robot))
+    post = np.array([[0.28, 0.18], [0.27, 0.18], [0.29, 0.18]])
+    ahead = sl.guard(observe(post, velocity=(0.0, 0.0)), np.array([0.3, 0.0]))
+    assert ahead.action is SafetyAction.NONE
+    turning = sl.guard(observe(post, velocity=(0.0, 0.0), time=0.1), np.array([0.0, 1.0]))
+    assert turning.action in (SafetyAction.SLOW, SafetyAction.STOP)
+    assert abs(turning.command[1]) < 1.0
+
+
+def test_inside_the_margin_moving_away_is_allowed() -> None:
+    close = wall(0.16)  # 1 cm from the disc
+    away = layer().guard(
+        observe(close, velocity=(0.0, 0.0), pose=(0.0, 0.0, math.pi)), np.array([0.3, 0.0])
+    )
+    assert away.action is SafetyAction.NONE
+
+
+def test_a_stale_scan_caps_the_speed() -> None:
+    verdict = layer().guard(observe(wall(3.0), time=0.3, scan_time=0.0), np.array([0.3, 0.0]))
+    assert verdict.action is SafetyAction.SLOW and verdict.reason == "stale_scan"
+    assert verdict.command[0] == pytest.approx(0.15)
+
+
+def _movers(
+    points: np.ndarray, velocity: tuple[float, float], time: float
+) -> MovingObstacleTracker:
+    tracker = MovingObstacleTracker()
+    tracker.time = time
+    pts = np.asarray(points, dtype=float)
+    tracker.tracks = [
+        Track(
+            centroid=pts.mean(axis=0),
+            velocity=np.array(velocity, dtype=float),
+            points=pts,
+            age=10,
+            moving_for=10,
+            moved_at=time,
+            seen_at=time,
+        )
+    ]
+    return tracker
+
+
+def _person(center: tuple[float, float], radius: float = 0.2) -> np.ndarray:
+    a = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    return np.column_stack([center[0] + radius * np.cos(a), center[1] + radius * np.sin(a)])
+
+
+def test_a_person_walking_at_the_robot_stops_it() -> None:
+    person = _person((0.9, 0.0))
+    sl = SafetyLayer(SafetyConfig(evade=False), context(), movers=_movers(person, (-0.5, 0.0), 0.0))
+    verdict = sl.guard(observe(person), np.array([0.3, 0.0]))
+    assert verdict.action in (SafetyAction.SLOW, SafetyAction.STOP)
+    assert verdict.reason in ("moving_obstacle", "unavoidable")
+    still = SafetyLayer(
+        SafetyConfig(evade=False), context(), movers=_movers(person, (0.0, 0.0), 0.0)
+    )
+    assert still.guard(observe(person), np.array([0.3, 0.0])).action is SafetyAction.NONE
+
+
+def test_the_robot_evades_a_person_who_would_walk_into_it_at_rest() -> None:
+    person = _person((0.0, 1.0))  # beside the robot, walking at it
+    movers = _movers(person, (0.0, -0.4), 0.0)
+    sl = SafetyLayer(SafetyConfig(), context(), movers=movers)
+    verdict = sl.guard(observe(person, velocity=(0.0, 0.0)), np.zeros(2))
+    assert verdict.action is SafetyAction.EVADE
+    assert np.any(verdict.command != 0.0)
+    # with evasion off the robot only stands still
+    off = SafetyLayer(SafetyConfig(evade=False), context(), movers=movers)
+    assert not np.any(off.guard(observe(person, velocity=(0.0, 0.0)), np.zeros(2)).command)
+
+
+# ============================================================================ monitor
+
+
+def drive(
+    sl: SafetyLayer,
+    n: int,
+    *,
+    pose_at: Any = None,
+    v_at: Any = None,
+    scan_at: Any = None,
+    points: np.ndarray | None = None,
+    cmd: tuple[float, float] = (0.3, 0.0),
+    info: Any = None,
+) -> list[Any]:
+    """``n`` cycles of a robot driving along +x at the command's speed (overridable)."""
+    out = []
+    pts = wall(50.0) if points is None else points
+    for k in range(n):
+        t = k * PERIOD
+        v = 0.3 if v_at is None else v_at(k)
+        pose = np.array([0.3 * t, 0.0, 0.0]) if pose_at is None else np.asarray(pose_at(k))
+        st = t if scan_at is None else scan_at(k)
+        obs = Observation(
+            time=t,
+            pose=pose,
+            velocity=np.array([v, 0.0]),
+            scan=scan_of(pts, np.where(np.isfinite(pose), pose, 0.0), st),
+        )
+        out.append(sl.guard(obs, np.array(cmd), info(k) if info is not None else {}))
+    return out
+
+
+def _at_speed() -> SafetyLayer:
+    sl = layer()
+    sl._m.model_velocity = np.array([0.3, 0.0])  # driving already
+    return sl
+
+
+def test_nominal_inputs_raise_no_fault() -> None:
+    verdicts = drive(_at_speed(), 60)
+    assert all(v.fault is None for v in verdicts)
+
+
+def test_a_non_finite_pose_is_a_localization_fault_that_sticks() -> None:
+    verdicts = drive(
+        _at_speed(), 10, pose_at=lambda k: [np.nan, 0, 0] if k == 4 else [0.03 * k, 0, 0]
+    )
+    assert verdicts[3].fault is None
+    assert verdicts[4].fault is not None and verdicts[4].fault.kind is FaultKind.LOCALIZATION
+    assert all(v.fault is not None and not np.any(v.command) for v in verdicts[4:])
+
+
+def test_a_pose_jump_is_a_localization_fault() -> None:
+    verdicts = drive(_at_speed(), 10, pose_at=lambda k: [0.03 * k + (0.6 if k >= 5 else 0.0), 0, 0])
+    assert verdicts[4].fault is None
+    assert verdicts[5].fault is not None and verdicts[5].fault.kind is FaultKind.LOCALIZATION
+    assert "jumped" in verdicts[5].fault.reason
+
+
+def test_no_new_scan_for_the_timeout_is_a_sensor_fault() -> None:
+    verdicts = drive(_at_speed(), 20, scan_at=lambda k: min(k, 5) * PERIOD)
+    assert all(v.fault is None for v in verdicts[:10])
+    faulted = [v for v in verdicts if v.fault is not None]
+    assert faulted and faulted[0].fault is not None
+    assert faulted[0].fault.kind is FaultKind.SENSOR
+    assert verdicts[7].action is SafetyAction.SLOW  # stale, not yet a fault: slower
+
+
+def test_scans_of_invalid_beams_are_a_sensor_fault() -> None:
+    sl = _at_speed()
+    out = []
+    for k in range(15):
+        obs = observe(wall(50.0), pose=(0.03 * k, 0, 0), time=k * PERIOD)
+        ranges = np.array(obs.scan.ranges)
+        if k >= 3:
+            ranges[: int(0.8 * len(ranges))] = np.nan
+        scan = Scan(
+            time=obs.time,
+            pose=obs.pose,
+            sensor_pose=obs.pose,
+            angles=obs.scan.angles,
+            ranges=ranges,
+            range_max=5.0,
+        )
+        obs = Observation(time=obs.time, pose=obs.pose, velocity=obs.velocity, scan=scan)
+        out.append(sl.guard(obs, np.array([0.3, 0.0])))
+    kinds = [v.fault.kind for v in out if v.fault is not None]
+    assert kinds and kinds[0] is FaultKind.SENSOR
+
+
+def test_a_drive_that_does_not_follow_is_an_actuation_fault() -> None:
+    verdicts = drive(
+        _at_speed(), 30, v_at=lambda k: 0.3 if k < 5 else 0.1, pose_at=lambda k: [0.03 * k, 0, 0]
+    )
+    faulted = [v for v in verdicts if v.fault is not None]
+    assert faulted and faulted[0].fault is not None
+    assert faulted[0].fault.kind is FaultKind.ACTUATION
+    assert "does not follow" in faulted[0].fault.reason
+
+
+def test_wheel_slip_is_an_actuation_fault() -> None:
+    verdicts = drive(_at_speed(), 40, pose_at=lambda k: [0.3 * 0.1 * k * 0.4, 0, 0])
+    faulted = [v for v in verdicts if v.fault is not None]
+    assert faulted and faulted[0].fault is not None
+    assert faulted[0].fault.kind is FaultKind.ACTUATION and "slip" in faulted[0].fault.reason
+
+
+def test_a_tracker_that_keeps_failing_is_a_controller_fault() -> None:
+    verdicts = drive(
+        _at_speed(), 40, info=lambda k: {"solver_status": "error" if k >= 5 else "success"}
+    )
+    faulted = [(k, v) for k, v in enumerate(verdicts) if v.fault is not None]
+    assert faulted and faulted[0][1].fault is not None
+    assert faulted[0][1].fault.kind is FaultKind.CONTROLLER
+    assert faulted[0][0] == 5 + 30  # controller_timeout 3 s
+    # a failure now and then is not a fault (the tracker's fallbacks cover it)
+    flaky = drive(
+        _at_speed(), 60, info=lambda k: {"solver_status": "error" if k % 3 else "success"}
+    )
+    assert all(v.fault is None for v in flaky)
+
+
+# ============================================================================ the stack
+
+
+def small(**sections: Any) -> ScenarioSpec:
+    return validate(
+        ScenarioSpec,
+        {
+            "start": [0.0, 0.0, 0.0],
+            "goal": [5.0, 0.0],
+            "global_path": {"points": [[0.0, 0.0], [5.0, 0.0]]},
+            "world": {"bounds": [-1.0, -2.0, 6.0, 2.0]},
+            "sim": {"max_time": 40.0},
+            **sections,
+        },
+    )
+
+
+def test_the_safety_layer_is_on_by_default_and_can_be_turned_off() -> None:
+    nav = build_navigator(build_scenario(small()))
+    assert isinstance(nav.safety, SafetyLayer)
+    off = build_navigator(build_scenario(small(safety={"enabled": False})))
+    assert off.safety is None
+    assert nav.describe()["safety"] == "safety"
+
+
+def test_safety_section_is_validated_with_its_path() -> None:
+    with pytest.raises(InputError, match=r"safety\.stop_margin"):
+        validate(ScenarioSpec, small().model_dump() | {"safety": {"stop_margin": -1.0}})
+    with pytest.raises(InputError, match=r"safety\.brakes: unknown key"):
+        validate(ScenarioSpec, small().model_dump() | {"safety": {"brakes": 1}})
+
+
+class _RaisingPlanner:
+    name = "raising"
+
+    def reset(self, global_path: Path) -> None:
+        self.path = global_path
+
+    def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
+        if not np.all(np.isfinite(obs.pose)):
+            raise AssertionError("planned on a nan pose")
+        ref = Reference(path=self.path, kind="global", version=0, speed=0.3, goal=self.path.end)
+        return PlanOutput(mode=Mode.NOMINAL, reference=ref)
+
+
+class _ConstantTracker:
+    name = "constant"
+
+    def reset(self) -> None:
+        pass
+
+    def track(self, obs: Observation, ref: Reference) -> TrackerOutput:
+        return TrackerOutput(command=np.array([0.3, 0.0]), info={"solver_status": "success"})
+
+
+def test_the_navigator_never_plans_on_a_nan_pose_and_stops() -> None:
+    ctx = context()
+    nav = Navigator(
+        _RaisingPlanner(),
+        _ConstantTracker(),
+        ctx.global_path,
+        safety=SafetyLayer(SafetyConfig(), ctx),
+    )
+    ok = nav.step(observe(wall(4.0)))
+    assert ok.fault is None and ok.command[0] == pytest.approx(0.3)
+    bad = observe(wall(4.0), time=0.1)
+    bad = Observation(time=0.1, pose=np.full(3, np.nan), velocity=bad.velocity, scan=bad.scan)
+    cycle = nav.step(bad)
+    assert cycle.fault is not None and cycle.fault.kind is FaultKind.LOCALIZATION
+    np.testing.assert_array_equal(cycle.command, [0.0, 0.0])
+    assert cycle.info["safety"] == "stop" and cycle.info["fault"] == "localization_fault"
+    # it sticks: a good pose again still gets a stop, and no planning
+    again = nav.step(observe(wall(4.0), time=0.2))
+    assert again.fault is not None and not np.any(again.command)
+
+
+def test_an_episode_ends_with_the_fault_status_at_rest() -> None:
+    result = run_episode(build_scenario(small(faults={"pose": {"nan_at": [3.0]}})), seed=1)
+    assert result.status == "localization_fault"
+    assert result.metrics["end_reason"] == "the pose estimate is not finite"
+    assert abs(result.log["v"][-1]) < 0.31  # braking when the log ends, at rest after it
+    assert result.metrics["time_s"] < 5.0
+    assert result.metrics["safety_stops"] >= 1
+    assert result.metrics["safety_enabled"] is True
+
+
+def test_a_benchmark_method_cannot_turn_the_safety_layer_off() -> None:
+    base = stack("none", "pid")
+    unsafe = Method(
+        name="unsafe", planner="none", controller="pid", scenario={"safety": {"enabled": False}}
+    )
+    ok = Suite(name="t", description="", default_trials=1, methods=(base,), generator=SmokeWorld())
+    require_safety([ok])
+    bad = Suite(
+        name="t", description="", default_trials=1, methods=(base, unsafe), generator=SmokeWorld()
+    )
+    with pytest.raises(InputError, match=r"t: safety\.enabled: a benchmark cannot turn"):
+        require_safety([bad])
