@@ -27,6 +27,7 @@ from hinav.planning.global_planner import (
     GlobalPlannerConfig,
     _evaluate_segments,
     plan_global_path,
+    plan_global_path_with_clearance,
     plan_grid_path,
     plan_path,
 )
@@ -468,3 +469,46 @@ def test_large_grid_far_corner_query() -> None:
     path = plan_path(cm, start, goal)
     assert path.length == pytest.approx(math.hypot(49.4, 49.4), rel=0.05)
     assert (cm.cost_at(path.points) < INSCRIBED).all()
+
+
+def _distance_to_box(points: np.ndarray, lo: tuple[float, float], hi: tuple[float, float]) -> float:
+    dx = np.maximum(np.maximum(lo[0] - points[:, 0], points[:, 0] - hi[0]), 0.0)
+    dy = np.maximum(np.maximum(lo[1] - points[:, 1], points[:, 1] - hi[1]), 0.0)
+    return float(np.hypot(dx, dy).min())
+
+
+def test_clearance_planner_keeps_the_margin_round_a_wall_end() -> None:
+    """Without it the cheapest path hugs the wall's end at the inscribed radius; the local
+    layer would call that path blocked (footprint plus margin) and never leave avoidance."""
+    data = np.zeros((60, 60), dtype=np.int16)
+    data[:46, 30] = 100  # the wall: x in [1.50, 1.55] m, y in [0, 2.30] m
+    grid = OccupancyGrid(data=data, resolution=0.05)
+    fp, margin = Footprint.circle(0.12), 0.1
+    start, goal = np.array([1.2, 0.3]), np.array([1.9, 0.3])
+    cfg = GlobalPlannerConfig(cost_weight=0.0, spacing=0.02)
+    plain = plan_global_path(grid, fp, start, goal, config=cfg)
+    kept = plan_global_path_with_clearance(grid, fp, start, goal, margin, config=cfg)
+    box = ((1.5, 0.0), (1.55, 2.3))
+    d_plain = _distance_to_box(plain.resample(0.005).points, *box)
+    d_kept = _distance_to_box(kept.resample(0.005).points, *box)
+    assert d_plain < 0.12 + margin  # the plain plan passes within the margin
+    assert d_kept >= 0.12 + margin - 1e-9  # this one keeps it everywhere
+    assert kept.length < plain.length + 1.0  # still the way round the wall's end
+
+
+def test_clearance_planner_falls_back_in_a_passage_narrower_than_the_margin() -> None:
+    data = np.zeros((60, 60), dtype=np.int16)
+    data[:, 30] = 100
+    data[40:47, 30] = 0  # a 0.35 m gap: room for the 0.2 m robot, not for 2 x 0.1 m margin
+    grid = OccupancyGrid(data=data, resolution=0.05)
+    fp = Footprint.circle(0.1)
+    start, goal = np.array([0.5, 0.5]), np.array([2.5, 0.5])
+    kept = plan_global_path_with_clearance(grid, fp, start, goal, 0.1)
+    plain = plan_global_path(grid, fp, start, goal)
+    np.testing.assert_allclose(kept.points, plain.points)
+    closed = data.copy()
+    closed[40:47, 30] = 100
+    with pytest.raises(PlanningError):  # and no path is still an error
+        plan_global_path_with_clearance(
+            OccupancyGrid(data=closed, resolution=0.05), fp, start, goal, 0.1
+        )

@@ -59,16 +59,20 @@ def chosen_names(
 
 
 def resolve_global_path(scenario: Scenario) -> Path:
-    """The scenario's global path, or one planned by A* on the robot's prior map."""
+    """The scenario's global path, or one planned by A* on the robot's prior map (keeping
+    the robot's safety margin from the obstacles where the map allows)."""
     if scenario.global_path is not None:
         return scenario.global_path
     grid = scenario.prior_grid if scenario.prior_grid is not None else scenario.world.grid
     if grid is None:  # pragma: no cover - build_scenario always gives a path then
         raise InputError("no global path and no map to plan one on", field="global_path")
-    from hinav.planning.global_planner import plan_global_path
+    from hinav.planning.global_planner import plan_global_path_with_clearance
 
+    robot = scenario.robot
     try:
-        path = plan_global_path(grid, scenario.robot.footprint, scenario.start, scenario.goal)
+        path = plan_global_path_with_clearance(
+            grid, robot.footprint, scenario.start, scenario.goal, robot.safety_margin
+        )
     except PlanningError as exc:
         raise InputError(str(exc), source=scenario.source, field="global_path") from None
     return path.resample(scenario.spec.global_path.spacing)

@@ -38,8 +38,9 @@ rate bounds are active at several stages) 1-4 % of its solves stop at an infeasi
 perturbations 75 of 200 solves stopped more than 1 % above IPOPT's optimum, against 0 with
 Gauss-Newton (0.05-1 m, 0.1-3 rad perturbations, 1,200 problems). Default: ``sqpmethod`` +
 ``daqp`` + Gauss-Newton. ``ipopt`` stays selectable and is the only one with a built-in
-wall-clock limit (``max_wall_time``); for the others the time is measured and a miss is
-flagged. CasADi's JIT (``jit: true``, gcc ``-O2``) cut the Np = 20 median of the SQP core
+time limit (``max_cpu_time``); for every solver the solving thread's CPU time is measured
+and a miss is flagged (CPU, not wall-clock, time keeps episodes reproducible on a loaded
+machine). CasADi's JIT (``jit: true``, gcc ``-O2``) cut the Np = 20 median of the SQP core
 from 0.29 to 0.22 ms but costs about 3 s of compilation per horizon (50 s for all 16), so
 it is off by default. SQP often ends with "Search_Direction_Becomes_Too_Small" rather than
 "Solve_Succeeded" (the step vanishes before the dual tolerance is met); with Gauss-Newton
@@ -140,9 +141,9 @@ class CasadiBackend(BackendBase):
     Args:
         problem: The problem description.
         options: Solver options (default: sqpmethod + qrqp).
-        deadline_ms: Wall-clock budget of a solve [ms]: IPOPT's ``max_wall_time`` and
-            ``max_cpu_time``; for the other solvers the time is measured and a miss is
-            flagged as :attr:`SolveStatus.DEADLINE`.
+        deadline_ms: CPU-time budget of a solve [ms]: IPOPT's ``max_cpu_time``; for every
+            solver the solving thread's CPU time is measured and a miss is flagged as
+            :attr:`SolveStatus.DEADLINE` (:class:`~hinav.control.mpc.problem.BackendBase`).
     """
 
     name = "casadi"
@@ -202,8 +203,7 @@ class CasadiBackend(BackendBase):
                 "max_iter": o.max_iter,
                 "tol": o.tolerance,
             }
-            if self.deadline_ms is not None:
-                ipopt["max_wall_time"] = 1e-3 * self.deadline_ms
+            if self.deadline_ms is not None:  # CPU, not wall, time: see BackendBase
                 ipopt["max_cpu_time"] = 1e-3 * self.deadline_ms
             opts["ipopt"] = ipopt
         else:

@@ -23,7 +23,9 @@ the shifted previous solution. :attr:`OSQPBackend.constructions` counts the setu
 
 The returned prediction and cost are those of the *nonlinear* model under the QP's inputs
 (:class:`~hinav.control.mpc.problem.BackendBase`), so they compare directly with the NLP
-backend's. OSQP's ``time_limit`` enforces the deadline; a miss is reported as
+backend's. The deadline is checked on the solving thread's CPU time after the solve, as
+for every backend (OSQP's own ``time_limit`` is wall-clock time, which would make the
+result depend on the machine's load); a miss is reported as
 :attr:`~hinav.control.mpc.problem.SolveStatus.DEADLINE`.
 """
 
@@ -98,7 +100,7 @@ class OSQPBackend(BackendBase):
     Args:
         problem: The problem description.
         options: OSQP and linearisation options.
-        deadline_ms: Wall-clock budget [ms], passed to OSQP as ``time_limit``.
+        deadline_ms: CPU-time budget [ms] (checked after the solve, see the module docstring).
     """
 
     name = "osqp"
@@ -256,8 +258,6 @@ class OSQPBackend(BackendBase):
             "eps_rel": self.options.eps_rel,
             "max_iter": self.options.max_iter,
         }
-        if self.deadline_ms is not None:
-            settings["time_limit"] = 1e-3 * self.deadline_ms
         solver = osqp.OSQP()
         lo, hi = np.asarray(lower), np.asarray(upper)
         solver.setup(p_mat, np.zeros(n), a_mat, lo, hi, **settings)

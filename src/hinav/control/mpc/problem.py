@@ -456,8 +456,11 @@ class BackendBase(ABC):
 
     Args:
         problem: The problem description.
-        deadline_ms: Wall-clock budget of one solve [ms]; a slower solve is reported as
-            :attr:`SolveStatus.DEADLINE` (``None``: no deadline).
+        deadline_ms: Compute budget of one solve [ms], measured as the solving thread's CPU
+            time (``time.thread_time``), so that a process preempted on a loaded machine
+            does not miss it and the same seed gives the same log; a solve that uses more
+            is reported as :attr:`SolveStatus.DEADLINE` (``None``: no deadline). The
+            wall-clock time is reported in ``solve_ms``.
     """
 
     name: ClassVar[str] = "base"
@@ -468,6 +471,7 @@ class BackendBase(ABC):
         self.problem = problem
         self.deadline_ms = deadline_ms
         self.constructions = 0
+        self._cpu_t0 = 0.0
 
     @property
     def horizons(self) -> tuple[int, ...]:
@@ -513,6 +517,7 @@ class BackendBase(ABC):
             ValueError: Wrong shapes or a horizon this backend was not built for.
         """
         t0 = time.perf_counter()
+        self._cpu_t0 = time.thread_time()  # the deadline's clock (read in _finish)
         x_ref = np.asarray(ref_states, dtype=float)
         u_ref = np.asarray(ref_inputs, dtype=float)
         np_ = int(x_ref.shape[0]) if x_ref.ndim == 2 else -1
@@ -576,7 +581,8 @@ class BackendBase(ABC):
             if not math.isfinite(cost) and status.ok:
                 status = SolveStatus.NONFINITE
         solve_ms = 1e3 * (time.perf_counter() - t0)
-        if status.ok and self.deadline_ms is not None and solve_ms > self.deadline_ms:
+        cpu_ms = 1e3 * (time.thread_time() - self._cpu_t0)
+        if status.ok and self.deadline_ms is not None and cpu_ms > self.deadline_ms:
             status = SolveStatus.DEADLINE
         return Solution(
             status=status,

@@ -121,7 +121,9 @@ class MPCConfig(Config):
         (0.2, 0.2), description="Diagonal of R on (v, omega) (Table 1: 0.2; > 0) [-]."
     )
     deadline_ms: PosFloat | None = Field(
-        50.0, description="Wall-clock budget of a solve; a miss falls back [ms]."
+        50.0,
+        description="Compute budget of a solve (the solving thread's CPU time, so that "
+        "a loaded machine does not change the episode); a miss falls back [ms].",
     )
     max_lateral_accel: PosFloat = Field(0.5, description="Speed-profile limit [m/s^2].")
     min_speed: NonNegFloat = Field(0.05, description="Reference speed floor while driving [m/s].")
