@@ -7,7 +7,7 @@ import pytest
 
 from hinav.errors import NumericalError
 from hinav.io.scenario import ScenarioSpec, build_scenario
-from hinav.sim.simulator import Simulator, Status
+from hinav.sim.simulator import STRUCK_AT_REST, Simulator, Status
 
 
 def scenario(**over: object) -> ScenarioSpec:
@@ -58,6 +58,7 @@ def test_collision_terminates() -> None:
         if terminated or truncated:
             break
     assert terminated and sim.status is Status.COLLIDED
+    assert sim.collision_reason == "hit an obstacle"  # it drove into it
     # stopped at contact: centre 0.45 m before the obstacle centre, within one step
     assert 2.0 - 0.45 - 0.021 <= sim.pose[0] <= 2.0 - 0.45 + 0.021
 
@@ -79,6 +80,7 @@ def test_moving_obstacle_hits_a_standing_robot() -> None:
         if terminated:
             break
     assert sim.status is Status.COLLIDED
+    assert sim.collision_reason == STRUCK_AT_REST  # a collision, but the person's doing
     assert 3.0 + 3.0 - 0.4 - 0.05 <= sim.time <= 3.0 + 3.0 - 0.4 + 0.15
 
 

@@ -222,7 +222,9 @@ def _crop(spec: dict[str, Any], length: float) -> dict[str, Any]:
 
 def soak_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any]:
     """Soak metrics: the world (``soak_world``), the fault groups (``soak_faults``) and
-    ``safe_stop``: 1.0 when the episode ended at rest or succeeded, 0.0 otherwise."""
+    ``safe_stop``: 1.0 when the episode ended at rest or succeeded, 0.0 otherwise;
+    ``struck_at_rest``: 1.0 for a collision in which the robot stood still (a person walked
+    into it), 0.0 otherwise."""
     name = scenario.name
     world = name.split("-", 2)[2] if name.startswith("soak-") and name.count("-") >= 2 else ""
     faults = scenario.spec.faults
@@ -233,7 +235,13 @@ def soak_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any]:
         "actuation_fault",
         "controller_fault",
     )
+    from hinav.sim.simulator import STRUCK_AT_REST
+
+    struck = (
+        result.status == "collided" and result.metrics.get("collision_reason") == STRUCK_AT_REST
+    )
     return {
+        "struck_at_rest": 1.0 if struck else 0.0,
         "soak_world": world,
         "soak_faults": ",".join(faults.kinds()) or "none",
         "safe_stop": 1.0 if (result.success or at_rest) else 0.0,
@@ -257,6 +265,7 @@ SOAK = Suite(
         "safety_stops",
         "safety_evasions",
         "safe_stop",
+        "struck_at_rest",
     ),
     extra_metrics=soak_metrics,
     estimated_s=1.5,

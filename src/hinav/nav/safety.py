@@ -442,6 +442,7 @@ class SafetyLayer:
         if lim.min_speed < 0:
             speeds += [0.5 * lim.min_speed, lim.min_speed]
         rates = np.linspace(-1.0, 1.0, 5) * lim.max_yaw_rate
+        self._last_escape = -1  # candidate index of the escape sent last cycle (-1: none)
         self.escapes = np.array([[v, w] for v in speeds for w in rates])
         self.escapes = self.escapes[
             np.lexsort((np.abs(self.escapes[:, 1]), np.abs(self.escapes[:, 0])))
@@ -711,8 +712,9 @@ class SafetyLayer:
         # from the moving obstacles?
         velocity = np.asarray(obs.velocity, dtype=float)
         slowing = abs(float(out[0])) < abs(float(velocity[0])) - 1e-3 or not np.any(out != 0.0)
+        previous_escape, self._last_escape = self._last_escape, -1
         if cfg.evade and movers is not None and (slowing or reason == "unavoidable"):
-            escape = self._evade(obs, movers, need, out)
+            escape = self._evade(obs, movers, need, out, previous_escape)
             if escape is not None:
                 return escape
         return SafetyVerdict(out, action, reason, float(worst[k]), scale)
@@ -723,15 +725,17 @@ class SafetyLayer:
         movers: MovingObstacleTracker,
         need: float,
         command: FloatArray,
+        previous_escape: int = -1,
     ) -> SafetyVerdict | None:
         """An escape command when a moving obstacle would reach the robot at rest.
 
         The candidates are a stop, ``command`` and the escapes (speeds ``0, max_speed / 2,
         max_speed`` (and reversing ones) times five yaw rates), each held for
-        ``evade_horizon`` seconds and then a stop. The escape whose first clearance
-        violation comes latest (then the slowest and least turning, then the one with the
-        most clearance) is sent if it comes later than both the stop's and ``command``'s;
-        ``None`` when standing still is safe or nothing is better.
+        ``evade_horizon`` seconds and then a stop. The escape whose first contact comes
+        latest, then whose first clearance violation comes latest (then last cycle's
+        escape, then the slowest and least turning, then the one with the most clearance)
+        is sent if it is better on those two than both the stop and ``command``; ``None``
+        when standing still is safe or nothing is better.
         """
         duration = float(self.evade_times[-1])
         moving, velocities = self._moving_points(movers, obs, self.evade_reach, duration)
@@ -769,12 +773,21 @@ class SafetyLayer:
         if first[0] == never or first[1] == never:  # standing still is safe: nothing to evade
             return None
         worst = clear.min(axis=1)
-        # the latest violation first, then the gentlest escape (candidates are ordered by
-        # speed and turn rate), then the most clearance: no further off the path than needed
-        order = np.lexsort((-worst, np.arange(len(first)), -first))
+        touch = clear <= 0.0
+        contact = np.where(np.any(touch, axis=1), np.argmax(touch, axis=1), never)
+        # the latest contact first (an escape that only grazes the margin beats one that
+        # keeps it longer and is then hit), then the latest margin violation, then the
+        # escape sent last cycle (no dithering between escapes of equal merit), then the
+        # gentlest escape (candidates are ordered by speed and turn rate), then the most
+        # clearance: no further off the path than needed
+        index = np.arange(len(first))
+        previous = index != previous_escape
+        order = np.lexsort((-worst, index, previous, -first, -contact))
         best = int(order[0])
-        if best < 2 or first[best] <= max(first[0], first[1]):
+        merit = (int(contact[best]), int(first[best]))
+        if best < 2 or merit <= max((int(contact[k]), int(first[k])) for k in (0, 1)):
             return None
+        self._last_escape = best
         escape = candidates[best]
         return SafetyVerdict(
             escape.copy(),

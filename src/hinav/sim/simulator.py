@@ -54,6 +54,10 @@ class Status(StrEnum):
     CONTROLLER_FAULT = "controller_fault"  # the tracker kept failing
 
 
+STRUCK_AT_REST = "struck at rest by a moving obstacle"
+"""``collision_reason`` when the robot did not move in the step that ended in contact (a
+collision all the same: the status is ``collided``)."""
+
 FAULT_STATUSES = frozenset(
     {
         Status.SENSOR_FAULT,
@@ -185,6 +189,7 @@ class Simulator:
         self.velocity = self.robot.model.saturate(np.array([v, w]))
         slip = self.faults.motion_scale  # the body moves less than the wheels turn
         motion = self.velocity if slip == 1.0 else slip * self.velocity
+        before = self.pose
         self.pose = self.robot.model.step(self.pose, motion, dt)
         self.pose[2] = float(wrap_angle(self.pose[2]))
         self.time = round(self.time + dt, 9)
@@ -194,7 +199,9 @@ class Simulator:
             self.collision_reason = "left the world bounds"
         elif footprint_collides(self.robot.footprint, self.pose, snap):
             self.status = Status.COLLIDED
-            self.collision_reason = "hit an obstacle"
+            # a robot that did not move this step was run into (by a moving obstacle)
+            at_rest = bool(np.array_equal(before, self.pose))
+            self.collision_reason = STRUCK_AT_REST if at_rest else "hit an obstacle"
         elif self.goal_reached():
             self.status = Status.SUCCEEDED
 
