@@ -506,3 +506,36 @@ def test_a_benchmark_method_cannot_turn_the_safety_layer_off() -> None:
     )
     with pytest.raises(InputError, match=r"t: safety\.enabled: a benchmark cannot turn"):
         require_safety([bad])
+
+
+def test_turns_in_place_where_driving_would_get_closer() -> None:
+    """Inside the margin with an obstacle ahead: the command's forward part would get
+    closer, its turn alone does not, so the layer sends the turn (a circular robot)."""
+    import numpy as np
+
+    from hinav.core.lidar import Scan
+    from hinav.core.models import Footprint, Robot, Unicycle
+    from hinav.core.observation import Observation
+    from hinav.core.path import Path
+    from hinav.nav.safety import SafetyAction, SafetyConfig, SafetyLayer
+    from hinav.nav.types import StackContext
+
+    robot = Robot(model=Unicycle(), footprint=Footprint.circle(0.15))
+    ctx = StackContext(
+        robot=robot,
+        global_path=Path(np.array([[0.0, 0.0], [5.0, 0.0]])),
+        goal=np.array([5.0, 0.0]),
+        control_period=0.1,
+    )
+    sl = SafetyLayer(SafetyConfig(min_neighbors=0), ctx)
+    pose = np.zeros(3)
+    angles = np.array([0.0])
+    scan = Scan(time=0.0, pose=pose, sensor_pose=pose, angles=angles,
+                ranges=np.array([0.17]), range_max=5.0)  # fmt: skip
+    obs = Observation(time=0.0, pose=pose, velocity=np.zeros(2), scan=scan)
+    verdict = sl.guard(obs, np.array([0.2, 1.0]))
+    assert verdict.action is SafetyAction.TURN
+    np.testing.assert_array_equal(verdict.command, [0.0, 1.0])
+    # a pure forward command has no turn to keep: it is stopped
+    verdict = sl.guard(obs, np.array([0.2, 0.0]))
+    assert verdict.action is SafetyAction.STOP

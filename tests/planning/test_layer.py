@@ -129,3 +129,31 @@ def test_both_planners_build_with_their_rules(name: str) -> None:
     critics = {c.name for c, _ in planner.dwa.critics}
     assert ("heading" in critics) == (name == "dwa")
     assert ("curvature" in critics) == (name == "improved-dwa")
+
+
+def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
+    """Inside the margin (here 0.04 m from a box corner, facing past it) the generator may
+    find no local path; the layer then backs off along a short straight path on which the
+    clearance only grows, and replans from outside the margin."""
+    p = layer()
+    box = np.array([[x, y] for x in np.linspace(0.6, 1.1, 26) for y in (-0.15, 0.35)])
+    box = np.vstack([box, [[x, y] for x in (0.6, 1.1) for y in np.linspace(-0.15, 0.35, 26)]])
+    pose = np.array([0.44, -0.25, -0.48])  # corner (0.6, -0.15) at 0.189 m: clearance 0.039
+    o = Observation(time=0.0, pose=pose, velocity=np.zeros(2), scan=scan_of(box, pose, 0.0))
+    from hinav.planning.perception import ObstacleView
+
+    view = ObstacleView.from_scan(o.scan)
+    path = p._backoff(o, view, np.array([2.0, 0.0]))
+    assert path is not None
+    start_d = float(view.distance(pose[None, :2])[0])
+    s = np.linspace(0.0, path.length, 20)
+    d = view.distance(path.point_at(s))
+    assert np.all(d >= start_d - 1e-3)  # never closer than where it started
+    assert d[-1] - 0.15 >= 0.1 + 0.05  # ends outside the margin plus the generator's extra
+    np.testing.assert_allclose(path.start, pose[:2])
+    # far from everything there is nothing to back off from
+    far = Observation(
+        time=0.0, pose=np.array([5.0, 0.0, 0.0]), velocity=np.zeros(2),
+        scan=scan_of(box, np.array([5.0, 0.0, 0.0]), 0.0),
+    )  # fmt: skip
+    assert p._backoff(far, ObstacleView.from_scan(far.scan), None) is None

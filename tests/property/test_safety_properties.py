@@ -71,9 +71,12 @@ def test_what_passes_can_stop_with_the_margin(
     assert verdict.fault is None
     if verdict.action is SafetyAction.EVADE:
         return
-    # a scaled-down copy of the tracker's command (the curvature kept)
-    assert 0.0 <= verdict.scale <= 1.0
-    np.testing.assert_allclose(out, verdict.scale * cmd if verdict.scale > 0 else 0.0, atol=1e-12)
+    if verdict.action is SafetyAction.TURN:  # the command's turn alone, in place
+        np.testing.assert_array_equal(out, [0.0, cmd[1]])
+    else:  # a scaled-down copy of the tracker's command (the curvature kept)
+        assert 0.0 <= verdict.scale <= 1.0
+        expected = verdict.scale * cmd if verdict.scale > 0 else 0.0
+        np.testing.assert_allclose(out, expected, atol=1e-12)
     now = float(points_clearance(sl.footprint, pose, pts)) if len(pts) else np.inf
     if verdict.reason == "unavoidable":  # nothing keeps the margin: the best it has
         return

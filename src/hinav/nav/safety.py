@@ -27,8 +27,9 @@ obstacles that keep coming are seen. Every pose of the rollout is checked exactl
 Between two rollout samples a footprint point moves at most ``gap = (|v|max + |omega|max
 r_c) step``, so a rollout is accepted when its clearance stays at or above
 ``stop_margin + gap / 2``. Candidates are the command scaled by ``1, ..., 1/(n-1), 0``
-(the curvature is kept); the largest acceptable scale is sent: ``none`` (unchanged),
-``slow`` (scaled) or ``stop`` (zero, so the drive brakes at its limit). When the robot is
+(the curvature is kept), and before the zero the command's yaw rate alone (a turn in
+place); the first acceptable one is sent: ``none`` (unchanged), ``slow`` (scaled), ``turn``
+or ``stop`` (zero, so the drive brakes at its limit). When the robot is
 already within the margin, a candidate is acceptable if it does not get closer. When no
 candidate is acceptable (a moving obstacle that will reach the robot whatever it does),
 the one whose violation comes latest, then the one that keeps the most clearance, then
@@ -94,6 +95,7 @@ class SafetyAction(StrEnum):
     SLOW = "slow"
     STOP = "stop"
     EVADE = "evade"  # a moving obstacle would reach the robot at rest: move out of its way
+    TURN = "turn"  # only the command's turn in place: driving would get closer, turning not
 
 
 @dataclass(frozen=True)
@@ -661,11 +663,18 @@ class SafetyLayer:
         movers = self._movers(obs)
         moving, velocities = self._moving_points(movers, obs, self.reach, float(self.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
+        candidates = scales[:, None] * command[None, :]
+        # one more before the full stop: the command's turn alone (a robot inside the margin
+        # can often turn away in place where any forward motion would get closer)
+        turn = bool(command[0] != 0.0 and command[1] != 0.0)
+        if turn:
+            candidates = np.vstack([candidates[:-1], [[0.0, float(command[1])]], candidates[-1:]])
+            scales = np.concatenate([scales[:-1], [0.0], scales[-1:]])
         rollouts = stopping_rollouts(
             self.model,
             pose,
             np.asarray(obs.velocity, dtype=float),
-            scales[:, None] * command[None, :],
+            candidates,
             hold=self.hold,
             step=self.step,
             steps=self.steps,
@@ -683,7 +692,7 @@ class SafetyLayer:
             ok = worst >= need
         else:  # a point on the footprint: only a stop, or moving out of contact
             need = 0.0
-            ok = (scales == 0.0) | (clear[:, -1] > 0.0)
+            ok = (np.abs(candidates).sum(axis=1) == 0.0) | (clear[:, -1] > 0.0)
         if np.any(ok):
             k = int(np.argmax(ok))
             reason = ""
@@ -691,11 +700,14 @@ class SafetyLayer:
             # then the slowest (on a tie a stop beats driving on)
             below = clear < need
             first = np.argmax(below, axis=1)
-            k = int(np.lexsort((scales, -worst, -first))[0])
+            k = int(np.lexsort((np.abs(candidates[:, 1]), scales, -worst, -first))[0])
             reason = "unavoidable"
         scale = float(scales[k])
+        turning = turn and k == len(scales) - 2
         if k == 0 and (cap == 1.0 or not np.any(command != 0.0)):
             action = SafetyAction.NONE
+        elif turning:
+            action = SafetyAction.TURN
         elif scale == 0.0 or not np.any(command != 0.0):
             action = SafetyAction.STOP
         else:
@@ -707,7 +719,7 @@ class SafetyLayer:
                 reason = "obstacle"
             else:
                 reason = "moving_obstacle"
-        out = scale * command if scale > 0.0 else np.zeros(2)
+        out = candidates[k].copy() if scale > 0.0 or turning else np.zeros(2)
         # about to stand still (a stop, a slowdown, the tracker braking): is that safe
         # from the moving obstacles?
         velocity = np.asarray(obs.velocity, dtype=float)

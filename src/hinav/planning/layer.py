@@ -104,6 +104,12 @@ class PlannerConfig(Config):
     min_replan_interval: NonNegFloat = Field(
         0.3, description="Least time between two replans (except after a failure) [s]."
     )
+    backoff: Bool = Field(
+        True,
+        description="When no local path can be generated from inside the safety margin, "
+        "first back off: a short straight path away from the obstacle (as nav2's backup "
+        "recovery) [-].",
+    )
     accept_partial: Bool = Field(
         True, description="Use a local path that did not reach the sub-goal if it makes progress."
     )
@@ -190,6 +196,7 @@ class HierarchicalPlanner:
         self._profile: ClearanceProfile | None = None
         self._profile_key: tuple[float, int] | None = None
         self._cycle = 0
+        self._backing_off = False  # following a back-off path (see _backoff)
         self._stopped = False
 
     def _global_ref(self, speed: float | None = None) -> Reference:
@@ -326,7 +333,7 @@ class HierarchicalPlanner:
             reason = "end_of_local_path"
         elif stalled:
             reason = "stalled"  # standing on a local path that leads nowhere any more
-        else:
+        elif not self._backing_off:  # a back-off path starts inside the margin on purpose
             clearance = self._local_clearance(lp.s, view)
             if clearance < 0.5 * self.margin:
                 reason = "local_path_blocked"
@@ -395,6 +402,7 @@ class HierarchicalPlanner:
         self.subgoal = None
         self.command_hint = None
         self._stopped = False
+        self._backing_off = False
         self.version += 1
 
     def _local_clearance(self, s_local: float, view: ObstacleView) -> float:
@@ -468,6 +476,26 @@ class HierarchicalPlanner:
             tr["replan"] = {"reason": reason, "attempts": attempts, **choice.trace()}
         self.replans += 1
         self.plan_time = obs.time
+        if best is None and cfg.backoff:
+            backoff = self._backoff(obs, view, choice.best)
+            if backoff is not None:
+                self.failures += 1
+                self.local = backoff
+                self.local_reached = False
+                self.plan_clearance = self._local_clearance(0.0, view)
+                self.subgoal = choice.best
+                self.command_hint = None
+                if self.mode is Mode.NOMINAL:
+                    self.avoid_since = obs.time
+                self.mode = Mode.AVOIDANCE
+                self._stopped = False
+                self._backing_off = True
+                self._still_since = obs.time
+                self.version += 1
+                if tr is not None:
+                    tr["replan"]["status"] = "backoff"
+                    tr["local_path"] = self.local.points.tolist()
+                return
         if best is None:
             self.failures += 1
             self.failed_at = obs.time
@@ -503,6 +531,7 @@ class HierarchicalPlanner:
             self.avoid_since = obs.time
         self.mode = Mode.AVOIDANCE
         self._stopped = False
+        self._backing_off = False
         self._still_since = obs.time
         self.version += 1
         if tr is not None:
@@ -511,6 +540,52 @@ class HierarchicalPlanner:
             tr["local_path"] = self.local.points.tolist()
             if res.first is not None:
                 tr["dwa"] = res.first.trace()
+
+    def _backoff(
+        self, obs: Observation, view: ObstacleView, subgoal: FloatArray | None
+    ) -> Path | None:
+        """A short straight path out of the safety margin, or ``None`` when the robot is
+        outside it (or no direction gets out).
+
+        The robot's footprint clearance [m] is ``c < margin + extra_margin``; the path is
+        ``max(margin + extra_margin - c, end_slack) + 0.15`` m long, in the one of
+        :data:`BACKOFF_DIRECTIONS` directions whose clearance never drops below ``c``
+        along it and is largest at its end (ties: towards the sub-goal). The tracker
+        turns onto it and drives it, then the layer replans from outside the margin.
+        """
+        keep = self.margin + self.dwa.config.generator.extra_margin
+        here = np.asarray(obs.pose[:2], dtype=float)
+        now = (
+            float(view.distance(here[None])[0])
+            - self.radius
+            - float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
+        )
+        if not np.isfinite(now) or now >= keep:
+            return None
+        length = max(keep - max(now, 0.0), self.config.end_slack) + 0.15
+        angles = np.linspace(-np.pi, np.pi, BACKOFF_DIRECTIONS, endpoint=False)
+        dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+        steps = np.linspace(0.0, length, 8)[1:]
+        pts = here[None, None, :] + steps[None, :, None] * dirs[:, None, :]  # (D, S, 2)
+        reach = float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
+        clear = view.distance(pts) - self.radius - reach  # (D, S) conservative in yaw
+        ok = np.all(clear >= now - 1e-3, axis=1)
+        if not np.any(ok):
+            return None
+        end = np.where(ok, clear[:, -1], -np.inf)
+        toward = np.zeros(len(angles))
+        if subgoal is not None and np.all(np.isfinite(subgoal)):
+            goal_dir = np.asarray(subgoal, dtype=float)[:2] - here
+            n = float(np.linalg.norm(goal_dir))
+            if n > 1e-9:
+                toward = dirs @ (goal_dir / n)
+        # the most clearance at the end (rounded to a centimetre), then towards the sub-goal
+        k = int(np.lexsort((-toward, -np.round(end, 2)))[0])
+        return Path(np.vstack([here, here + length * dirs[k]]))
+
+
+BACKOFF_DIRECTIONS = 16
+"""Directions a back-off path is tried in (evenly spaced)."""
 
 
 def _make(name: str, default_subgoal: str, default_critics: str):  # type: ignore[no-untyped-def]

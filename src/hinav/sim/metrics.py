@@ -22,9 +22,10 @@ METRIC_KEYS = (
     "time_near_obstacles_pct", "control_ms_mean", "control_ms_p95", "control_ms_max",
     "path_smoothness", "velocity_smoothness", "avoidance_time_s", "mode_switches",
     "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
+    "safety_turns",
 )  # fmt: skip
 
-SAFETY_ACTIONS = ("none", "slow", "stop", "evade")
+SAFETY_ACTIONS = ("none", "slow", "stop", "evade", "turn")
 """Values of the log's ``safety`` column (:class:`~hinav.nav.safety.SafetyAction`)."""
 
 
@@ -115,7 +116,8 @@ def safety_metrics(log: EpisodeLog, dt: np.ndarray) -> dict[str, Any]:
     """The safety layer's interventions (:mod:`hinav.nav.safety`), from the log's ``safety``
     column: ``safety_slowdowns``, ``safety_stops`` and ``safety_evasions`` count the
     interventions (runs of consecutive cycles that slowed, stopped or replaced the command
-    to evade a moving obstacle), ``safety_time_s`` the time [s] with any of them. All 0
+    to evade a moving obstacle), ``safety_turns`` the turns in place it sent instead of a
+    command that would have got closer, ``safety_time_s`` the time [s] with any of them. All 0
     without a safety layer.
 
     Args:
@@ -127,13 +129,16 @@ def safety_metrics(log: EpisodeLog, dt: np.ndarray) -> dict[str, Any]:
             "safety_slowdowns": 0,
             "safety_stops": 0,
             "safety_evasions": 0,
+            "safety_turns": 0,
             "safety_time_s": 0.0,
         }
     actions = np.array(log.decoded("safety"))
     slow, stop, evade = actions == "slow", actions == "stop", actions == "evade"
+    turn = actions == "turn"
     return {
         "safety_slowdowns": _runs(slow),
         "safety_stops": _runs(stop),
         "safety_evasions": _runs(evade),
-        "safety_time_s": float(np.sum(dt[slow | stop | evade])),
+        "safety_turns": _runs(turn),
+        "safety_time_s": float(np.sum(dt[slow | stop | evade | turn])),
     }
