@@ -106,9 +106,9 @@ class PlannerConfig(Config):
     )
     backoff: Bool = Field(
         True,
-        description="When no local path can be generated from inside the safety margin, "
-        "first back off: a short straight path away from the obstacle (as nav2's backup "
-        "recovery) [-].",
+        description="When no local path can be generated from inside the safety margin "
+        "(three failed replans in a row, the robot at rest), back off: a short straight "
+        "path away from the obstacle (as nav2's backup recovery), at most every 5 s [-].",
     )
     accept_partial: Bool = Field(
         True, description="Use a local path that did not reach the sub-goal if it makes progress."
@@ -197,6 +197,8 @@ class HierarchicalPlanner:
         self._profile_key: tuple[float, int] | None = None
         self._cycle = 0
         self._backing_off = False  # following a back-off path (see _backoff)
+        self._failed_in_a_row = 0  # replans that found no local path since the last success
+        self._backoff_at = -np.inf  # when the last back-off path was made [s]
         self._stopped = False
 
     def _global_ref(self, speed: float | None = None) -> Reference:
@@ -476,28 +478,40 @@ class HierarchicalPlanner:
             tr["replan"] = {"reason": reason, "attempts": attempts, **choice.trace()}
         self.replans += 1
         self.plan_time = obs.time
-        if best is None and cfg.backoff:
+        at_rest = abs(float(obs.velocity[0])) < 0.02 and abs(float(obs.velocity[1])) < 0.05
+        if (
+            best is None
+            and cfg.backoff
+            and at_rest
+            and self._failed_in_a_row >= BACKOFF_AFTER_FAILURES
+            and obs.time - self._backoff_at >= BACKOFF_INTERVAL
+        ):  # stuck for real (not a phantom return next to the robot for a cycle)
             backoff = self._backoff(obs, view, choice.best)
-            if backoff is not None:
-                self.failures += 1
-                self.local = backoff
-                self.local_reached = False
-                self.plan_clearance = self._local_clearance(0.0, view)
-                self.subgoal = choice.best
-                self.command_hint = None
-                if self.mode is Mode.NOMINAL:
-                    self.avoid_since = obs.time
-                self.mode = Mode.AVOIDANCE
-                self._stopped = False
-                self._backing_off = True
-                self._still_since = obs.time
-                self.version += 1
-                if tr is not None:
-                    tr["replan"]["status"] = "backoff"
-                    tr["local_path"] = self.local.points.tolist()
-                return
+        else:
+            backoff = None
+        if backoff is not None:
+            self._backoff_at = obs.time
+            self._failed_in_a_row = 0
+            self.failures += 1
+            self.local = backoff
+            self.local_reached = False
+            self.plan_clearance = self._local_clearance(0.0, view)
+            self.subgoal = choice.best
+            self.command_hint = None
+            if self.mode is Mode.NOMINAL:
+                self.avoid_since = obs.time
+            self.mode = Mode.AVOIDANCE
+            self._stopped = False
+            self._backing_off = True
+            self._still_since = obs.time
+            self.version += 1
+            if tr is not None:
+                tr["replan"]["status"] = "backoff"
+                tr["local_path"] = self.local.points.tolist()
+            return
         if best is None:
             self.failures += 1
+            self._failed_in_a_row += 1
             self.failed_at = obs.time
             self.local = None
             self.subgoal = choice.best
@@ -532,6 +546,7 @@ class HierarchicalPlanner:
         self.mode = Mode.AVOIDANCE
         self._stopped = False
         self._backing_off = False
+        self._failed_in_a_row = 0
         self._still_since = obs.time
         self.version += 1
         if tr is not None:
@@ -586,6 +601,10 @@ class HierarchicalPlanner:
 
 BACKOFF_DIRECTIONS = 16
 """Directions a back-off path is tried in (evenly spaced)."""
+BACKOFF_AFTER_FAILURES = 3
+"""Failed replans in a row, the robot at rest, before a back-off is tried."""
+BACKOFF_INTERVAL = 5.0
+"""[s] Least time between two back-off paths."""
 
 
 def _make(name: str, default_subgoal: str, default_critics: str):  # type: ignore[no-untyped-def]
