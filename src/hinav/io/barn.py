@@ -35,6 +35,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Final
@@ -99,6 +100,27 @@ def shared_data_dir() -> Path:
         if c.is_dir():
             return c
     return candidates[0]
+
+
+def dataset_csv_rows(
+    path: Path, columns: Sequence[str], dataset: str
+) -> Iterator[tuple[int, dict[str, str]]]:
+    """The rows of a dataset's CSV file with their line numbers, once the file and its
+    ``columns`` are known to be there.
+
+    Raises:
+        InputError: The file is missing (``"{dataset} dataset file not found"``) or lacks
+            some of ``columns`` (both naming the file).
+    """
+    if not path.is_file():
+        raise InputError(f"{dataset} dataset file not found", source=path)
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in columns if c not in (reader.fieldnames or [])]
+        if missing:
+            raise InputError(f"missing column(s) {', '.join(missing)}", source=path)
+        for row in reader:
+            yield reader.line_num, row
 
 
 def barn_dir(root: Path | str | None = None) -> Path:
@@ -359,24 +381,16 @@ def load_index(root: Path | str | None = None) -> dict[int, IndexRow]:
             message names the line).
     """
     path = barn_dir(root) / "derived" / "barn_index.csv"
-    if not path.is_file():
-        raise InputError("BARN dataset file not found", source=path)
     out: dict[int, IndexRow] = {}
-    with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in _INDEX_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise InputError(f"missing column(s) {', '.join(missing)}", source=path)
-        for row in reader:
-            line = reader.line_num
-            try:
-                w, f, lr, tr, lt, tt = (row[c] for c in _INDEX_COLUMNS)
-                item = IndexRow(int(w), float(f), float(lr), float(tr), float(lt), float(tt))
-            except (TypeError, ValueError):
-                raise InputError(f"line {line}: malformed row {row!r}", source=path) from None
-            if not 0 <= item.world < N_WORLDS or item.world in out:
-                raise InputError(f"line {line}: bad or repeated world {item.world}", source=path)
-            out[item.world] = item
+    for line, row in dataset_csv_rows(path, _INDEX_COLUMNS, "BARN"):
+        try:
+            w, f, lr, tr, lt, tt = (row[c] for c in _INDEX_COLUMNS)
+            item = IndexRow(int(w), float(f), float(lr), float(tr), float(lt), float(tt))
+        except (TypeError, ValueError):
+            raise InputError(f"line {line}: malformed row {row!r}", source=path) from None
+        if not 0 <= item.world < N_WORLDS or item.world in out:
+            raise InputError(f"line {line}: bad or repeated world {item.world}", source=path)
+        out[item.world] = item
     return out
 
 
@@ -480,6 +494,7 @@ __all__ = [
     "barn_dir",
     "cell_centers",
     "challenge_score",
+    "dataset_csv_rows",
     "load_cylinders",
     "load_dwa_log",
     "load_grid",

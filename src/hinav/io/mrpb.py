@@ -25,7 +25,6 @@ Every problem with a file (missing, a malformed CSV row, an unknown scene) is an
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from dataclasses import dataclass
@@ -36,7 +35,7 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.errors import InputError
-from hinav.io.barn import shared_data_dir
+from hinav.io.barn import dataset_csv_rows, shared_data_dir
 
 STATIC_SCENES: Final = (
     "maze",
@@ -184,38 +183,27 @@ def load_tests(root: Path | str | None = None) -> list[MrpbTest]:
             an unknown scene, or a ``(scene, test)`` repeats (the message names the line).
     """
     path = mrpb_dir(root) / "mrpb_start_goal.csv"
-    if not path.is_file():
-        raise InputError("MRPB dataset file not found", source=path)
     tests: list[MrpbTest] = []
     seen: set[tuple[str, int]] = set()
-    with path.open(newline="") as fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in _CSV_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise InputError(f"missing column(s) {', '.join(missing)}", source=path)
-        for row in reader:
-            line = reader.line_num
-            try:
-                scene = (row["scenario"] or "").strip()
-                number = int(row["test"])
-                values = [_float(row[c]) for c in _CSV_COLUMNS[2:]]
-            except (TypeError, ValueError):
-                raise InputError(f"line {line}: malformed row {row!r}", source=path) from None
-            try:
-                scene_kind(scene)
-            except InputError as exc:
-                raise InputError(f"line {line}: {exc.reason}", source=path) from None
-            if (scene, number) in seen:
-                raise InputError(f"line {line}: repeated test {scene} {number}", source=path)
-            seen.add((scene, number))
-            tests.append(
-                MrpbTest(
-                    scene=scene,
-                    test=number,
-                    start=np.array(values[:3]),
-                    goal=np.array(values[3:]),
-                )
+    for line, row in dataset_csv_rows(path, _CSV_COLUMNS, "MRPB"):
+        try:
+            scene = (row["scenario"] or "").strip()
+            number = int(row["test"])
+            values = [_float(row[c]) for c in _CSV_COLUMNS[2:]]
+        except (TypeError, ValueError):
+            raise InputError(f"line {line}: malformed row {row!r}", source=path) from None
+        try:
+            scene_kind(scene)
+        except InputError as exc:
+            raise InputError(f"line {line}: {exc.reason}", source=path) from None
+        if (scene, number) in seen:
+            raise InputError(f"line {line}: repeated test {scene} {number}", source=path)
+        seen.add((scene, number))
+        tests.append(
+            MrpbTest(
+                scene=scene, test=number, start=np.array(values[:3]), goal=np.array(values[3:])
             )
+        )
     if not tests:
         raise InputError("no tests in the file", source=path)
     return tests
