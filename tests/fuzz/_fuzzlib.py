@@ -76,6 +76,19 @@ def _vm_size() -> int:
     return 0
 
 
+def cap_address_space(memory_mb: float) -> tuple[int, int]:
+    """Lower the soft address-space limit to this process's size plus ``memory_mb`` [MB]
+    (never above the hard limit); returns the limits before, to restore."""
+    limits = resource.getrlimit(resource.RLIMIT_AS)
+    base = _vm_size()
+    if base:
+        soft = base + int(memory_mb * 2**20)
+        if limits[1] != resource.RLIM_INFINITY:
+            soft = min(soft, limits[1])
+        resource.setrlimit(resource.RLIMIT_AS, (soft, limits[1]))
+    return limits
+
+
 @contextlib.contextmanager
 def no_hang(seconds: float = HANG_S, memory_mb: float = MEMORY_MB) -> Iterator[None]:
     """Raise :class:`Hang` in the body after ``seconds`` (SIGALRM; main thread only), and
@@ -87,13 +100,7 @@ def no_hang(seconds: float = HANG_S, memory_mb: float = MEMORY_MB) -> Iterator[N
 
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, seconds)
-    limits = resource.getrlimit(resource.RLIMIT_AS)
-    base = _vm_size()
-    if base:
-        soft = base + int(memory_mb * 2**20)
-        if limits[1] != resource.RLIM_INFINITY:
-            soft = min(soft, limits[1])
-        resource.setrlimit(resource.RLIMIT_AS, (soft, limits[1]))
+    limits = cap_address_space(memory_mb)
     try:
         yield
     finally:

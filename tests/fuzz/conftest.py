@@ -7,20 +7,14 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from _fuzzlib import ACCEPTED, SESSION_MEMORY_MB, TRIED, _vm_size
+from _fuzzlib import ACCEPTED, SESSION_MEMORY_MB, TRIED, cap_address_space
 
 
 @pytest.fixture(scope="session", autouse=True)
 def _memory_cap() -> Iterator[None]:
     """Cap the address space while fuzzing (a runaway allocation fails with MemoryError
     instead of exhausting a shared machine)."""
-    limits = resource.getrlimit(resource.RLIMIT_AS)
-    base = _vm_size()
-    if base:
-        soft = base + int(SESSION_MEMORY_MB * 2**20)
-        if limits[1] != resource.RLIM_INFINITY:
-            soft = min(soft, limits[1])
-        resource.setrlimit(resource.RLIMIT_AS, (soft, limits[1]))
+    limits = cap_address_space(SESSION_MEMORY_MB)
     try:
         yield
     finally:

@@ -338,17 +338,8 @@ CASES: dict[str, Callable[..., None]] = {
 }
 
 
-def _fast(case: Callable[[st.DataObject], None]) -> Callable[[], None]:
-    @fuzz_settings(FAST_EXAMPLES)
-    @given(data=st.data())
-    def run(data: st.DataObject) -> None:
-        case(data)
-
-    return run
-
-
-def _long(case: Callable[[st.DataObject], None]) -> Callable[[], None]:
-    @fuzz_settings(LONG_EXAMPLES)
+def _fuzzer(case: Callable[[st.DataObject], None], examples: int) -> Callable[[], None]:
+    @fuzz_settings(examples)
     @given(data=st.data())
     def run(data: st.DataObject) -> None:
         case(data)
@@ -358,7 +349,7 @@ def _long(case: Callable[[st.DataObject], None]) -> Callable[[], None]:
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_fuzz(name: str) -> None:
-    _fast(CASES[name])()
+    _fuzzer(CASES[name], FAST_EXAMPLES)()
 
 
 @fuzz_settings(FAST_EXAMPLES)
@@ -370,7 +361,7 @@ def test_fuzz_command_line(data: st.DataObject, monkeypatch: pytest.MonkeyPatch)
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_fuzz_long(name: str) -> None:
-    _long(CASES[name])()
+    _fuzzer(CASES[name], LONG_EXAMPLES)()
 
 
 @pytest.mark.slow
