@@ -439,6 +439,19 @@ def _load_grid(
     return grid
 
 
+def _resampled(path: Path, spacing: float, what: str, src: str) -> Path:
+    """``path`` resampled every ``spacing`` [m], refused when that makes more than
+    :data:`MAX_PATH_POINTS` points (``what`` names the path in the message)."""
+    if path.length / spacing > MAX_PATH_POINTS:
+        raise InputError(
+            f"the {what} ({path.length:.4g} m) would have more than "
+            f"{MAX_PATH_POINTS} points at this spacing",
+            source=src,
+            field="global_path.spacing",
+        )
+    return path.resample(spacing)
+
+
 def build_scenario(spec: ScenarioSpec, *, source: FsPath | None = None) -> Scenario:
     """Build the runtime objects of a validated spec and check start and goal."""
     src = str(source) if source is not None else spec.name
@@ -518,25 +531,11 @@ def build_scenario(spec: ScenarioSpec, *, source: FsPath | None = None) -> Scena
             global_path = Path(pts)
         except ValueError as exc:
             raise InputError(str(exc), source=src, field="global_path.points") from None
-        if global_path.length / spec.global_path.spacing > MAX_PATH_POINTS:
-            raise InputError(
-                f"the global path ({global_path.length:.4g} m) would have more than "
-                f"{MAX_PATH_POINTS} points at this spacing",
-                source=src,
-                field="global_path.spacing",
-            )
-        global_path = global_path.resample(spec.global_path.spacing)
+        global_path = _resampled(global_path, spec.global_path.spacing, "global path", src)
     elif grid is None and prior is None:
         # No map to plan on: the straight line from start to goal is the global path.
         line = Path(np.vstack([start[:2], goal[:2]]))
-        if line.length / spec.global_path.spacing > MAX_PATH_POINTS:
-            raise InputError(
-                f"the straight global path ({line.length:.4g} m) would have more than "
-                f"{MAX_PATH_POINTS} points at this spacing",
-                source=src,
-                field="global_path.spacing",
-            )
-        global_path = line.resample(spec.global_path.spacing)
+        global_path = _resampled(line, spec.global_path.spacing, "straight global path", src)
     return Scenario(
         spec=spec,
         source=source,
