@@ -27,7 +27,6 @@ from hinav.planning.global_planner import (
     GlobalPlannerConfig,
     _evaluate_segments,
     plan_global_path,
-    plan_global_path_with_clearance,
     plan_grid_path,
     plan_path,
 )
@@ -487,7 +486,7 @@ def test_clearance_planner_keeps_the_margin_round_a_wall_end() -> None:
     start, goal = np.array([1.2, 0.3]), np.array([1.9, 0.3])
     cfg = GlobalPlannerConfig(cost_weight=0.0, spacing=0.02)
     plain = plan_global_path(grid, fp, start, goal, config=cfg)
-    kept = plan_global_path_with_clearance(grid, fp, start, goal, margin, config=cfg)
+    kept = plan_global_path(grid, fp, start, goal, config=cfg, margin=margin)
     box = ((1.5, 0.0), (1.55, 2.3))
     d_plain = _distance_to_box(plain.resample(0.005).points, *box)
     d_kept = _distance_to_box(kept.resample(0.005).points, *box)
@@ -503,12 +502,10 @@ def test_clearance_planner_falls_back_in_a_passage_narrower_than_the_margin() ->
     grid = OccupancyGrid(data=data, resolution=0.05)
     fp = Footprint.circle(0.1)
     start, goal = np.array([0.5, 0.5]), np.array([2.5, 0.5])
-    kept = plan_global_path_with_clearance(grid, fp, start, goal, 0.1)
+    kept = plan_global_path(grid, fp, start, goal, margin=0.1)
     plain = plan_global_path(grid, fp, start, goal)
     np.testing.assert_allclose(kept.points, plain.points)
     closed = data.copy()
     closed[40:47, 30] = 100
     with pytest.raises(PlanningError):  # and no path is still an error
-        plan_global_path_with_clearance(
-            OccupancyGrid(data=closed, resolution=0.05), fp, start, goal, 0.1
-        )
+        plan_global_path(OccupancyGrid(data=closed, resolution=0.05), fp, start, goal, margin=0.1)

@@ -564,19 +564,13 @@ def load_scenario_with_nav2(
 
 def _plan_with_inflation(scn: Scenario, costmap: dict[str, Any], src: str) -> Scenario:
     from hinav.config import validate
-    from hinav.errors import PlanningError
+    from hinav.nav.stack import plan_scenario_path
     from hinav.planning.costmap import InflationConfig
-    from hinav.planning.global_planner import plan_global_path
 
     inflation = validate(InflationConfig, costmap, source=src, prefix="costmap")
-    grid = scn.prior_grid if scn.prior_grid is not None else scn.world.grid
-    if grid is None:  # pragma: no cover - build_scenario gives a straight path then
-        return scn
-    try:
-        path = plan_global_path(grid, scn.robot.footprint, scn.start, scn.goal, inflation)
-    except PlanningError as exc:
-        raise InputError(str(exc), source=src, field="global_path") from None
-    return dataclasses.replace(scn, global_path=path.resample(scn.spec.global_path.spacing))
+    if scn.prior_grid is None and scn.world.grid is None:  # pragma: no cover
+        return scn  # build_scenario gives a straight path then
+    return dataclasses.replace(scn, global_path=plan_scenario_path(scn, inflation, src))
 
 
 __all__ = [

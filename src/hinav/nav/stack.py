@@ -10,7 +10,7 @@ scenario's ``safety:`` section, which is on unless that section says ``enabled: 
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +21,9 @@ from hinav.nav.navigator import Navigator
 from hinav.nav.registry import CONTROLLERS, PLANNERS
 from hinav.nav.safety import make_safety
 from hinav.nav.types import StackContext
+
+if TYPE_CHECKING:
+    from hinav.planning.costmap import InflationConfig
 
 DEFAULT_PLANNER = "improved-dwa"
 DEFAULT_CONTROLLER = "adaptive-mpc"
@@ -58,24 +61,44 @@ def chosen_names(
     return p, c
 
 
-def resolve_global_path(scenario: Scenario) -> Path:
-    """The scenario's global path, or one planned by A* on the robot's prior map (keeping
-    the robot's safety margin from the obstacles where the map allows)."""
-    if scenario.global_path is not None:
-        return scenario.global_path
+def plan_scenario_path(
+    scenario: Scenario, inflation: InflationConfig | None = None, source: str | None = None
+) -> Path:
+    """A global path planned by A* on the scenario's prior map (else its world map) with
+    ``inflation`` (nav2's defaults if ``None``), keeping the robot's safety margin from the
+    obstacles where the map allows, resampled at the scenario's spacing.
+
+    Raises:
+        InputError: No map, or no path (exit 2), naming ``source`` (default: the scenario's).
+    """
     grid = scenario.prior_grid if scenario.prior_grid is not None else scenario.world.grid
+    src = source if source is not None else scenario.source
     if grid is None:  # pragma: no cover - build_scenario always gives a path then
-        raise InputError("no global path and no map to plan one on", field="global_path")
-    from hinav.planning.global_planner import plan_global_path_with_clearance
+        raise InputError(
+            "no global path and no map to plan one on", source=src, field="global_path"
+        )
+    from hinav.planning.global_planner import plan_global_path
 
     robot = scenario.robot
     try:
-        path = plan_global_path_with_clearance(
-            grid, robot.footprint, scenario.start, scenario.goal, robot.safety_margin
+        path = plan_global_path(
+            grid,
+            robot.footprint,
+            scenario.start,
+            scenario.goal,
+            inflation,
+            margin=robot.safety_margin,
         )
     except PlanningError as exc:
-        raise InputError(str(exc), source=scenario.source, field="global_path") from None
+        raise InputError(str(exc), source=src, field="global_path") from None
     return path.resample(scenario.spec.global_path.spacing)
+
+
+def resolve_global_path(scenario: Scenario) -> Path:
+    """The scenario's global path, or one planned on its map (:func:`plan_scenario_path`)."""
+    if scenario.global_path is not None:
+        return scenario.global_path
+    return plan_scenario_path(scenario)
 
 
 def build_context(scenario: Scenario, global_path: Path, seed: int) -> StackContext:

@@ -525,8 +525,21 @@ def plan_global_path(
     goal: FloatArray,
     inflation: InflationConfig | None = None,
     config: GlobalPlannerConfig | None = None,
+    *,
+    margin: float = 0.0,
 ) -> Path:
-    """Inflate ``grid`` for ``footprint`` and plan from ``start`` to ``goal``.
+    """Inflate ``grid`` for ``footprint`` and plan from ``start`` to ``goal``, keeping
+    ``margin`` [m] from the obstacles where the map allows.
+
+    The local layer treats the global path as blocked wherever the footprint plus its
+    safety margin would touch an obstacle (:mod:`hinav.planning.risk`); a path planned
+    with only the inscribed radius lethal may pass a door post closer than that, and the
+    robot would then never leave avoidance mode there. So with ``margin > 0`` the cells
+    whose centre lies within ``inscribed + margin + resolution`` (a path point anywhere in
+    a free cell then keeps the margin from the obstacle cell's edge), then within
+    ``inscribed + margin``, are made untraversable in turn (``lethal_cost`` at their
+    inflation cost); the first tier that has a path wins, else the plain plan (a passage
+    narrower than the margin; also where the start or goal cell lies in the band).
 
     Args:
         grid: The occupancy grid (a map_server map).
@@ -535,63 +548,28 @@ def plan_global_path(
         goal: ``(2,)`` [m] or ``(3,)`` pose.
         inflation: Costmap parameters; nav2's defaults if ``None``.
         config: Planner parameters; defaults if ``None``.
+        margin: Clearance to keep where possible [m], e.g. the robot's
+            :attr:`~hinav.core.models.Robot.safety_margin` (0: the plain plan).
 
     Returns:
         The planned :class:`~hinav.core.path.Path` (see :func:`plan_path`).
 
     Raises:
-        PlanningError: See :func:`plan_path`.
-    """
-    costmap = inflate(grid, footprint, inflation)
-    return plan_path(costmap, start, goal, config)
-
-
-def plan_global_path_with_clearance(
-    grid: OccupancyGrid,
-    footprint: Footprint,
-    start: FloatArray,
-    goal: FloatArray,
-    margin: float,
-    inflation: InflationConfig | None = None,
-    config: GlobalPlannerConfig | None = None,
-) -> Path:
-    """Like :func:`plan_global_path`, but keeping ``margin`` [m] from the obstacles where
-    the map allows.
-
-    The local layer treats the global path as blocked wherever the footprint plus its
-    safety margin would touch an obstacle (:mod:`hinav.planning.risk`); a path planned
-    with only the inscribed radius lethal may pass a door post closer than that, and the
-    robot would then never leave avoidance mode there. So the cells whose centre lies
-    within ``inscribed + margin + resolution`` (a path point anywhere in a free cell then
-    keeps the margin from the obstacle cell's edge), then within ``inscribed + margin``,
-    are made untraversable in turn (``lethal_cost`` at their inflation cost); the first
-    tier that has a path wins, else the plain plan (a passage narrower than the margin).
-    The start and goal cells may lie in the tightened band: there the plain plan is used.
-
-    Args:
-        grid, footprint, start, goal, inflation, config: As :func:`plan_global_path`.
-        margin: The robot's safety margin [m] (:attr:`~hinav.core.models.Robot.
-            safety_margin`).
-
-    Raises:
         PlanningError: When not even the plain plan exists (see :func:`plan_path`).
     """
-    icfg = inflation if inflation is not None else InflationConfig()
     cfg = config if config is not None else GlobalPlannerConfig()
-    costmap = inflate(grid, footprint, icfg)
-    inscribed = (
-        icfg.inscribed_radius if icfg.inscribed_radius is not None else footprint.inscribed_radius
-    )
-    for extra in (grid.resolution, 0.0):
+    costmap = inflate(grid, footprint, inflation)
+    inscribed = costmap.inscribed_radius
+    for extra in (grid.resolution, 0.0) if margin > 0.0 else ():
         cost = int(
             inflation_cost(
                 inscribed + margin + extra,
                 inscribed,
-                icfg.inflation_radius,
-                icfg.cost_scaling_factor,
+                costmap.inflation_radius,
+                costmap.cost_scaling_factor,
             )
         )
-        if margin <= 0.0 or cost < 1 or cost >= cfg.lethal_cost:
+        if cost < 1 or cost >= cfg.lethal_cost:
             continue  # beyond the inflation radius (no cost to cut at), or no tighter
         try:
             return plan_path(costmap, start, goal, cfg.model_copy(update={"lethal_cost": cost}))
@@ -604,7 +582,6 @@ __all__ = [
     "GlobalPlannerConfig",
     "GridPlan",
     "plan_global_path",
-    "plan_global_path_with_clearance",
     "plan_grid_path",
     "plan_path",
 ]
