@@ -491,23 +491,11 @@ class HierarchicalPlanner:
             backoff = None
         if backoff is not None:
             self._backoff_at = obs.time
-            self._failed_in_a_row = 0
             self.failures += 1
-            self.local = backoff
-            self.local_reached = False
-            self.plan_clearance = self._local_clearance(0.0, view)
-            self.subgoal = choice.best
-            self.command_hint = None
-            if self.mode is Mode.NOMINAL:
-                self.avoid_since = obs.time
-            self.mode = Mode.AVOIDANCE
-            self._stopped = False
-            self._backing_off = True
-            self._still_since = obs.time
-            self.version += 1
+            self._adopt(obs, view, backoff, False, choice.best, None, backing_off=True)
             if tr is not None:
                 tr["replan"]["status"] = "backoff"
-                tr["local_path"] = self.local.points.tolist()
+                tr["local_path"] = backoff.points.tolist()
             return
         if best is None:
             self.failures += 1
@@ -532,29 +520,43 @@ class HierarchicalPlanner:
                 tail = self.global_path.slice(s_sub, s_sub + cfg.join_length, spacing=0.05)
                 points = np.vstack([points, tail.points[1:]])
         try:
-            self.local = Path(points)
+            local = Path(points)
         except ValueError:  # a path of one point: the robot is at the sub-goal
-            self.local = Path(
-                np.vstack([points[:1], self.global_path.point_at(s_global + 0.1)[None]])
-            )
+            local = Path(np.vstack([points[:1], self.global_path.point_at(s_global + 0.1)[None]]))
+        hint = res.commands[0].copy() if len(res.commands) else None
+        self._adopt(obs, view, local, reached, np.asarray(choice.points[i]), hint)
+        if tr is not None:
+            tr["replan"]["status"] = res.status
+            tr["replan"]["chosen"] = i
+            tr["local_path"] = local.points.tolist()
+            if res.first is not None:
+                tr["dwa"] = res.first.trace()
+
+    def _adopt(
+        self,
+        obs: Observation,
+        view: ObstacleView,
+        local: Path,
+        reached: bool,
+        subgoal: FloatArray | None,
+        hint: FloatArray | None,
+        *,
+        backing_off: bool = False,
+    ) -> None:
+        """Follow ``local`` from now on (avoidance mode, a new reference version)."""
+        self.local = local
         self.local_reached = reached
         self.plan_clearance = self._local_clearance(0.0, view)
-        self.subgoal = np.asarray(choice.points[i])
-        self.command_hint = res.commands[0].copy() if len(res.commands) else None
+        self.subgoal = subgoal
+        self.command_hint = hint
         if self.mode is Mode.NOMINAL:
             self.avoid_since = obs.time
         self.mode = Mode.AVOIDANCE
         self._stopped = False
-        self._backing_off = False
+        self._backing_off = backing_off
         self._failed_in_a_row = 0
         self._still_since = obs.time
         self.version += 1
-        if tr is not None:
-            tr["replan"]["status"] = res.status
-            tr["replan"]["chosen"] = i
-            tr["local_path"] = self.local.points.tolist()
-            if res.first is not None:
-                tr["dwa"] = res.first.trace()
 
     def _backoff(
         self, obs: Observation, view: ObstacleView, subgoal: FloatArray | None
@@ -570,11 +572,9 @@ class HierarchicalPlanner:
         """
         keep = self.margin + self.dwa.config.generator.extra_margin
         here = np.asarray(obs.pose[:2], dtype=float)
-        now = (
-            float(view.distance(here[None])[0])
-            - self.radius
-            - float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
-        )
+        # the covering circles' reach from the centre: a bound at any heading
+        reach = self.radius + float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
+        now = float(view.distance(here[None])[0]) - reach
         if not np.isfinite(now) or now >= keep:
             return None
         length = max(keep - max(now, 0.0), self.config.end_slack) + 0.15
@@ -582,8 +582,7 @@ class HierarchicalPlanner:
         dirs = np.column_stack([np.cos(angles), np.sin(angles)])
         steps = np.linspace(0.0, length, 8)[1:]
         pts = here[None, None, :] + steps[None, :, None] * dirs[:, None, :]  # (D, S, 2)
-        reach = float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
-        clear = view.distance(pts) - self.radius - reach  # (D, S) conservative in yaw
+        clear = view.distance(pts) - reach  # (D, S)
         ok = np.all(clear >= now - 1e-3, axis=1)
         if not np.any(ok):
             return None
