@@ -153,7 +153,25 @@ class SafetyConfig(Config):
         "at rest (false: stop whatever comes).",
     )
     evade_horizon: PosFloat = Field(
-        3.0, le=10.0, description="How far ahead a moving obstacle is followed to evade [s]."
+        5.0, le=10.0, description="How far ahead a moving obstacle is followed to evade [s]."
+    )
+    evade_headings: PosInt = Field(
+        8, ge=2, le=64, description="Escape headings, evenly spaced around the robot [-]."
+    )
+    evade_exit_margin: NonNegFloat = Field(
+        0.1,
+        description="While evading, standing still must keep this much more clearance "
+        "before the evasion ends [m].",
+    )
+    evade_spread: NonNegFloat = Field(
+        0.05,
+        description="A moving obstacle's predicted position is uncertain by this much per "
+        "second ahead: evading, the clearance from it is counted this much smaller [m/s].",
+    )
+    evade_stick: NonNegFloat = Field(
+        0.5,
+        description="Last cycle's escape is kept unless another one meets the obstacle "
+        "this much later [s].",
     )
     tracking: TrackingConfig = Field(
         default_factory=TrackingConfig, description="The own moving-obstacle tracker."
@@ -339,6 +357,72 @@ def stopping_rollouts(
     return model.rollout(np.asarray(pose, dtype=float), mean, step)
 
 
+def heading_rollouts(
+    model: Unicycle,
+    pose: FloatArray,
+    velocity: FloatArray,
+    speeds: FloatArray,
+    headings: FloatArray,
+    *,
+    hold: float,
+    step: float,
+    steps: int,
+) -> tuple[FloatArray, FloatArray]:
+    """Escapes that turn to a world heading at a speed for ``hold`` seconds, then stop.
+
+    Each escape drives at ``speeds[k]`` [m/s] and steers towards ``headings[k]`` [rad] as
+    fast as the limits allow without overshooting: the commanded yaw rate is
+    ``sign(e) min(max_yaw_rate, sqrt(2 max_yaw_accel |e|), |e| / step)`` for the heading
+    error ``e``. The speed follows :func:`velocity_profiles` (closed form); the yaw rate is
+    integrated step by step (it depends on the heading), with the drive's yaw-acceleration
+    and yaw-rate limits; poses are integrated exactly with the mean velocity of each step.
+
+    Args:
+        model: The robot model.
+        pose: ``(3,)`` start pose (x [m], y [m], yaw [rad]).
+        velocity: ``(2,)`` measured velocity (v [m/s], omega [rad/s]).
+        speeds: ``(K,)`` escape speeds [m/s].
+        headings: ``(K,)`` escape headings in the world frame [rad].
+        hold: How long the escape is driven before braking [s].
+        step: Sample step [s].
+        steps: Number of steps ``N``.
+
+    Returns:
+        ``(K, N + 1, 3)`` poses (index 0 is ``pose``) and ``(K, 2)`` the first command of
+        each escape (v [m/s], omega [rad/s]).
+    """
+    lim = model.limits
+    spd = np.asarray(speeds, dtype=float)
+    k = len(spd)
+    start = np.asarray(model.saturate(np.asarray(velocity, dtype=float)), dtype=float)
+    cmds = np.column_stack([spd, np.zeros(k)])
+    v = velocity_profiles(model, start, cmds, hold=hold, step=step, steps=steps)[:, :, 0]
+    n_hold = min(max(math.ceil(hold / step - 1e-9), 0), steps)
+    w_max = model.yaw_rate_limit(v)  # (K, N+1)
+    dw = lim.max_yaw_accel * step
+    w = np.empty((k, steps + 1))
+    w[:, 0] = start[1]
+    yaw = np.full(k, float(pose[2]))
+    target = np.asarray(headings, dtype=float)
+    first = np.zeros(k)
+    for j in range(steps):
+        if j < n_hold:
+            e = wrap_angle(target - yaw)
+            mag = np.minimum(np.sqrt(2.0 * lim.max_yaw_accel * np.abs(e)), np.abs(e) / step)
+            cmd = np.sign(e) * np.minimum(lim.max_yaw_rate, mag)
+            if j == 0:
+                first = cmd
+        else:
+            cmd = np.zeros(k)
+        nxt = np.clip(w[:, j] + np.clip(cmd - w[:, j], -dw, dw), -w_max[:, j + 1], w_max[:, j + 1])
+        yaw = yaw + 0.5 * (w[:, j] + nxt) * step
+        w[:, j + 1] = nxt
+    mean = 0.5 * (np.stack([v, w], axis=-1)[:, 1:] + np.stack([v, w], axis=-1)[:, :-1])
+    poses = model.rollout(np.asarray(pose, dtype=float), mean, step)
+    first_cmd = np.asarray(model.saturate(np.column_stack([spd, first])), dtype=float)
+    return poses, first_cmd
+
+
 def moving_clearance(
     footprint: Any,
     poses: FloatArray,
@@ -440,15 +524,18 @@ class SafetyLayer:
         evade_duration = config.evade_horizon + stop_time
         self.evade_steps = min(max(math.ceil(evade_duration / self.step), 1), 2 * MAX_ROLLOUT_STEPS)
         self.evade_times: FloatArray = self.step * np.arange(self.evade_steps + 1, dtype=float)
-        speeds = [0.0, 0.5 * lim.max_speed, lim.max_speed]
+        # escapes: two speeds (and two reversing ones), each towards evade_headings headings
+        speeds = [0.5 * lim.max_speed, lim.max_speed]
         if lim.min_speed < 0:
             speeds += [0.5 * lim.min_speed, lim.min_speed]
-        rates = np.linspace(-1.0, 1.0, 5) * lim.max_yaw_rate
-        self._last_escape = -1  # candidate index of the escape sent last cycle (-1: none)
-        self.escapes = np.array([[v, w] for v in speeds for w in rates])
-        self.escapes = self.escapes[
-            np.lexsort((np.abs(self.escapes[:, 1]), np.abs(self.escapes[:, 0])))
-        ]
+        n_head = config.evade_headings
+        offsets = 2.0 * math.pi * (np.arange(n_head) - n_head // 2) / n_head  # 0 in the middle
+        grid = np.array([[v, o] for v in speeds for o in offsets])
+        # gentlest first: slower, then a smaller turn
+        self.escapes = grid[np.lexsort((np.abs(grid[:, 1]), np.abs(grid[:, 0])))]
+        """``(E, 2)`` escapes: speed [m/s], heading relative to the robot's [rad]."""
+        self._last_escape: tuple[float, float] | None = None  # (speed, world heading) sent
+        self._stick = round(config.evade_stick / self.step)
         self.evade_reach = r_c + speed * (config.evade_horizon + stop_time) + self.margin + 0.05
         self.reset()
 
@@ -724,8 +811,9 @@ class SafetyLayer:
         # from the moving obstacles?
         velocity = np.asarray(obs.velocity, dtype=float)
         slowing = abs(float(out[0])) < abs(float(velocity[0])) - 1e-3 or not np.any(out != 0.0)
-        previous_escape, self._last_escape = self._last_escape, -1
-        if cfg.evade and movers is not None and (slowing or reason == "unavoidable"):
+        previous_escape, self._last_escape = self._last_escape, None
+        evading = previous_escape is not None
+        if cfg.evade and movers is not None and (slowing or evading or reason == "unavoidable"):
             escape = self._evade(obs, movers, need, out, previous_escape)
             if escape is not None:
                 return escape
@@ -737,72 +825,114 @@ class SafetyLayer:
         movers: MovingObstacleTracker,
         need: float,
         command: FloatArray,
-        previous_escape: int = -1,
+        previous_escape: tuple[float, float] | None = None,
     ) -> SafetyVerdict | None:
         """An escape command when a moving obstacle would reach the robot at rest.
 
-        The candidates are a stop, ``command`` and the escapes (speeds ``0, max_speed / 2,
-        max_speed`` (and reversing ones) times five yaw rates), each held for
-        ``evade_horizon`` seconds and then a stop. The escape whose first contact comes
-        latest, then whose first clearance violation comes latest (then last cycle's
-        escape, then the slowest and least turning, then the one with the most clearance)
-        is sent if it is better on those two than both the stop and ``command``; ``None``
-        when standing still is safe or nothing is better.
+        A stop and ``command`` (held for the reaction time, then a stop) are followed for
+        ``evade_horizon`` seconds. When one of them keeps the margin all along (while
+        evading: the margin plus ``evade_exit_margin``), there is nothing to evade:
+        ``None``. Otherwise the escapes (:func:`heading_rollouts`: two speeds times
+        ``evade_headings`` headings, and last cycle's escape, at its world heading) are
+        held for ``evade_horizon`` seconds and then stop. The escape whose first contact
+        comes latest, then whose first margin violation comes latest, is sent if it is
+        better on those two than both the stop and ``command``; last cycle's escape counts
+        ``evade_stick`` seconds later on both (no dithering between escapes of nearly
+        equal merit: the person's velocity is a noisy estimate), then the gentlest (slower,
+        then turning less), then the one with the most clearance. ``None`` when nothing is
+        better.
+
+        The clearance from a moving obstacle is counted ``evade_spread t`` smaller at
+        ``t`` seconds ahead (its velocity is an estimate). Over the first second (the
+        command check's horizon), the moving obstacles' current
+        scan points also count as standing still (a person who stops); after that, only
+        their predicted positions: an escape may pass behind a person.
         """
         duration = float(self.evade_times[-1])
         moving, velocities = self._moving_points(movers, obs, self.evade_reach, duration)
         if not len(moving):
             return None
         pose = np.asarray(obs.pose, dtype=float)
-        candidates = np.vstack([np.zeros((1, 2)), command[None, :], self.escapes])
-        rollouts = stopping_rollouts(
+        velocity = np.asarray(obs.velocity, dtype=float)
+        static = self._static_points(obs, self.evade_reach)
+        if len(static):  # the movers' own returns: theirs is a moving obstacle's clearance
+            d, _ = cKDTree(moving).query(static, k=1, distance_upper_bound=0.05)
+            fixed_static, static = static, static[~np.isfinite(d)]
+        else:
+            fixed_static = static
+        short = min(self.steps, self.evade_steps) + 1  # samples checked with them as static
+
+        def clearance(rollouts: FloatArray) -> FloatArray:
+            clear = np.minimum(
+                points_clearance(self.footprint, rollouts, static),
+                moving_clearance(self.footprint, rollouts, self.evade_times, moving, velocities)
+                - self.config.evade_spread * self.evade_times,
+            )
+            if len(fixed_static) > len(static):
+                clear[:, :short] = np.minimum(
+                    clear[:, :short],
+                    points_clearance(self.footprint, rollouts[:, :short], fixed_static),
+                )
+            return clear
+
+        never = self.evade_steps + 1
+
+        def merit(clear: FloatArray, need_: float) -> tuple[FloatArray, FloatArray]:
+            below, touch = clear < need_, clear <= 0.0
+            first = np.where(np.any(below, axis=1), np.argmax(below, axis=1), never)
+            contact = np.where(np.any(touch, axis=1), np.argmax(touch, axis=1), never)
+            return first, contact
+
+        held = np.vstack(
+            [
+                stopping_rollouts(
+                    self.model, pose, velocity, np.zeros((1, 2)),
+                    hold=0.0, step=self.step, steps=self.evade_steps,
+                ),
+                stopping_rollouts(
+                    self.model, pose, velocity, command[None, :],
+                    hold=self.hold, step=self.step, steps=self.evade_steps,
+                ),
+            ]
+        )  # fmt: skip
+        held_clear = clearance(held)
+        exit_need = need + (self.config.evade_exit_margin if previous_escape is not None else 0.0)
+        if np.any(merit(held_clear, exit_need)[0] == never):  # standing still is safe
+            return None
+        speeds = self.escapes[:, 0]
+        headings = pose[2] + self.escapes[:, 1]
+        if previous_escape is not None:
+            speeds = np.concatenate([[previous_escape[0]], speeds])
+            headings = np.concatenate([[previous_escape[1]], headings])
+        rollouts, commands = heading_rollouts(
             self.model,
             pose,
-            np.asarray(obs.velocity, dtype=float),
-            candidates,
+            velocity,
+            speeds,
+            headings,
             hold=self.config.evade_horizon,
             step=self.step,
             steps=self.evade_steps,
         )
-        # the command itself is only held for the reaction time (then it stops, as checked)
-        rollouts[1] = stopping_rollouts(
-            self.model,
-            pose,
-            np.asarray(obs.velocity, dtype=float),
-            command[None, :],
-            hold=self.hold,
-            step=self.step,
-            steps=self.evade_steps,
-        )[0]
-        static = self._static_points(obs, self.evade_reach)
-        clear = np.minimum(
-            points_clearance(self.footprint, rollouts, static),
-            moving_clearance(self.footprint, rollouts, self.evade_times, moving, velocities),
-        )
-        below = clear < need
-        never = self.evade_steps + 1
-        first = np.where(np.any(below, axis=1), np.argmax(below, axis=1), never)
-        if first[0] == never or first[1] == never:  # standing still is safe: nothing to evade
-            return None
+        clear = clearance(rollouts)
+        first, contact = merit(clear, need)
+        held_first, held_contact = merit(held_clear, need)
         worst = clear.min(axis=1)
-        touch = clear <= 0.0
-        contact = np.where(np.any(touch, axis=1), np.argmax(touch, axis=1), never)
-        # the latest contact first (an escape that only grazes the margin beats one that
-        # keeps it longer and is then hit), then the latest margin violation, then the
-        # escape sent last cycle (no dithering between escapes of equal merit), then the
-        # gentlest escape (candidates are ordered by speed and turn rate), then the most
-        # clearance: no further off the path than needed
+        bonus = np.zeros(len(first), dtype=int)
+        if previous_escape is not None:
+            bonus[0] = self._stick
         index = np.arange(len(first))
-        previous = index != previous_escape
-        order = np.lexsort((-worst, index, previous, -first, -contact))
+        order = np.lexsort(
+            (-worst, index, -np.minimum(first + bonus, never), -np.minimum(contact + bonus, never))
+        )
         best = int(order[0])
-        merit = (int(contact[best]), int(first[best]))
-        if best < 2 or merit <= max((int(contact[k]), int(first[k])) for k in (0, 1)):
+        if (int(contact[best]), int(first[best])) <= max(
+            (int(held_contact[k]), int(held_first[k])) for k in (0, 1)
+        ):
             return None
-        self._last_escape = best
-        escape = candidates[best]
+        self._last_escape = (float(speeds[best]), float(headings[best]))
         return SafetyVerdict(
-            escape.copy(),
+            commands[best].copy(),
             SafetyAction.EVADE,
             "moving_obstacle",
             float(worst[best]),
@@ -829,6 +959,7 @@ __all__ = [
     "SafetyLayer",
     "SafetyVerdict",
     "drive_response",
+    "heading_rollouts",
     "make_safety",
     "moving_clearance",
     "planner_movers",

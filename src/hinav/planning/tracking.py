@@ -5,12 +5,16 @@ the world only through the lidar, and a static view of a walking person makes th
 path cross the person's way. Each scan's points are grouped into clusters (points closer
 than ``cluster_distance`` belong together); clusters no larger than ``max_size`` (people,
 carts, boxes) are tracked from scan to scan by nearest centroid within a gate, and their
-velocity is smoothed exponentially. A track that has moved consistently faster than
-``min_speed`` for ``min_age`` scans is *moving*; its points are swept along its velocity
-over ``horizon`` seconds, and placed along its trail of the last ``memory`` seconds, and
-added to the obstacles the planner avoids: the local path passes behind the person rather
-than in front of them, and keeps off the stretch a person paces back and forth on (people
-in shared spaces come back; a constant-velocity guess alone misses every turn).
+velocity is the least-squares slope of its centroid over the last ``velocity_window``
+seconds (smoothed exponentially while the track is younger; a centroid that jumps faster
+than ``max_speed``, two clusters merging or one splitting, leaves the velocity as it was,
+and the fit starts again from there). A track that has moved
+consistently faster than ``min_speed`` for ``min_age`` scans is *moving*; its points are
+swept along its velocity over ``horizon`` seconds, and placed along its trail of the last
+``memory`` seconds, and added to the obstacles the planner avoids: the local path passes
+behind the person rather than in front of them, and keeps off the stretch a person paces
+back and forth on (people in shared spaces come back; a constant-velocity guess alone
+misses every turn).
 
 Large clusters (walls, racks) are never tracked: the visible part of a wall slides as the
 robot drives and would read as motion. For the same reason a cluster only counts as
@@ -40,9 +44,20 @@ class TrackingConfig(Config):
     max_size: PosFloat = Field(1.0, description="Larger clusters are static structure [m].")
     gate: PosFloat = Field(0.5, description="Association gate between scans [m].")
     min_speed: PosFloat = Field(0.15, description="Slower tracks count as still [m/s].")
+    max_speed: PosFloat = Field(
+        2.5,
+        description="A centroid jumping faster than this between scans is a merge or a "
+        "split of clusters, not motion: the track keeps its velocity [m/s].",
+    )
     min_age: PosInt = Field(5, description="Scans a track must live before it counts [-].")
     smoothing: UnitFloat = Field(
         0.5, description="Weight of the newest velocity estimate in the average [-]."
+    )
+    velocity_window: NonNegFloat = Field(
+        0.8,
+        le=10.0,
+        description="The velocity is the least-squares slope of the centroid over this "
+        "long, once three scans span it (0: exponential smoothing only) [s].",
     )
     horizon: PosFloat = Field(
         2.0, le=10.0, description="Sweep moving clusters this far ahead [s] (<= 10)."
@@ -83,6 +98,7 @@ class Track:
     trail: list[tuple[float, FloatArray]] = field(default_factory=list)
     moved_at: float | None = None
     seen_at: float = 0.0
+    fit_from: float = -np.inf  # [s] the velocity fit starts here (after a merge or split)
 
     @property
     def speed(self) -> float:
@@ -105,6 +121,30 @@ def cluster(points: FloatArray, distance: float, wrap: bool = True) -> np.ndarra
     if wrap and n > 2 and labels[-1] > 0 and np.linalg.norm(p[-1] - p[0]) <= distance:
         labels[labels == labels[-1]] = 0
     return labels
+
+
+def _fitted_velocity(
+    trail: list[tuple[float, FloatArray]], time: float, since: float, window: float
+) -> FloatArray | None:
+    """Least-squares slope [m/s] of the trail's centroids over the last ``window`` seconds
+    (none before ``since``), or ``None`` with fewer than three of them or ``window`` 0.
+
+    Far less noisy than a scan-to-scan difference: the centroid of a person seen from a
+    moving, noisily localised robot wobbles by centimetres from scan to scan, which is
+    tenths of a metre per second over one scan period.
+    """
+    if window <= 0.0:
+        return None
+    recent = [(t, c) for t, c in trail if t >= since and time - t <= window + 1e-9]
+    if len(recent) < 3:
+        return None
+    ts = np.array([t for t, _ in recent])
+    cs = np.array([c for _, c in recent])
+    tc = ts - ts.mean()
+    denom = float(tc @ tc)
+    if denom <= 0.0:
+        return None
+    return np.asarray(tc @ (cs - cs.mean(axis=0)) / denom, dtype=float)
 
 
 class _Surface:
@@ -203,14 +243,22 @@ class MovingObstacleTracker:
                 used.add(j)
                 prev = self.tracks[j]
                 measured = (centroids[i] - prev.centroid) / dt
-                vel = cfg.smoothing * measured + (1.0 - cfg.smoothing) * prev.velocity
-                moving = float(np.hypot(*vel)) >= cfg.min_speed
-                if moving and old_scan is not None:
-                    d_old = old_scan.distance(clusters[i])
-                    moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
+                jumped = float(np.hypot(*measured)) > cfg.max_speed
                 trail = [(tt, c) for tt, c in prev.trail if time - tt <= cfg.memory]
                 trail.append((time, centroids[i]))
-                moving_for = prev.moving_for + 1 if moving else 0
+                fit_from = time if jumped else prev.fit_from
+                if jumped:  # merged with or split from another cluster: not a measurement
+                    vel = prev.velocity.copy()
+                    moving_for = prev.moving_for
+                else:
+                    vel = _fitted_velocity(trail, time, fit_from, cfg.velocity_window)
+                    if vel is None:
+                        vel = cfg.smoothing * measured + (1.0 - cfg.smoothing) * prev.velocity
+                    moving = float(np.hypot(*vel)) >= cfg.min_speed
+                    if moving and old_scan is not None:
+                        d_old = old_scan.distance(clusters[i])
+                        moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
+                    moving_for = prev.moving_for + 1 if moving else 0
                 moved_at = prev.moved_at
                 if prev.age + 1 >= cfg.min_age and moving_for >= cfg.min_age - 1:
                     moved_at = time
@@ -224,6 +272,7 @@ class MovingObstacleTracker:
                         trail=trail,
                         moved_at=moved_at,
                         seen_at=time,
+                        fit_from=fit_from,
                     )
                 )
                 clusters[i] = np.zeros((0, 2))  # matched
