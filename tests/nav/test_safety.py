@@ -25,6 +25,7 @@ from hinav.nav.safety import (
     SafetyConfig,
     SafetyLayer,
     drive_response,
+    heading_rollouts,
     stopping_rollouts,
 )
 from hinav.nav.stack import build_navigator
@@ -539,3 +540,75 @@ def test_turns_in_place_where_driving_would_get_closer() -> None:
     # a pure forward command has no turn to keep: it is stopped
     verdict = sl.guard(obs, np.array([0.2, 0.0]))
     assert verdict.action is SafetyAction.STOP
+
+
+def test_heading_escapes_turn_to_their_heading_within_the_limits_then_stop() -> None:
+    model = Unicycle()
+    lim = model.limits
+    targets = np.array([math.pi / 2, -math.pi / 2, 0.0, 3.0])
+    step, steps = 0.05, 120
+    poses, first = heading_rollouts(
+        model,
+        np.zeros(3),
+        np.array([0.1, 0.0]),
+        np.full(4, 0.3),
+        targets,
+        hold=4.0,
+        step=step,
+        steps=steps,
+    )
+    assert poses.shape == (4, steps + 1, 3) and np.all(np.isfinite(poses))
+    np.testing.assert_allclose(first[:, 0], 0.3)
+    assert first[2, 1] == 0.0 and first[0, 1] > 0.0 and first[1, 1] < 0.0
+    hold = round(4.0 / step)
+    np.testing.assert_allclose(poses[:, hold, 2], targets, atol=0.03)  # reached, no overshoot
+    w = np.diff(poses[:, :, 2], axis=1) / step
+    assert np.all(np.abs(w) <= lim.max_yaw_rate + 1e-9)
+    assert np.all(np.abs(np.diff(w, axis=1)) <= 2 * lim.max_yaw_accel * step + 1e-9)
+    overshoot = np.sign(targets[:2, None]) * (poses[:2, :hold, 2] - targets[:2, None])
+    assert overshoot.max() <= 0.06  # a few degrees: the rule is applied at discrete steps
+    # then the robot brakes to rest: the last samples do not move
+    np.testing.assert_allclose(poses[:, -1], poses[:, -2], atol=1e-12)
+
+
+def _walk_at(
+    config: SafetyConfig, person_velocity: tuple[float, float], seconds: float = 10.0
+) -> tuple[float, list[SafetyAction]]:
+    """A robot told to stand still at the origin, a person starting 2 m ahead and walking
+    at ``person_velocity`` [m/s]; closed loop with the drive model. The least clearance [m]
+    and the actions."""
+    rng = np.random.default_rng(3)
+    sl = SafetyLayer(config, context())
+    model = sl.model
+    pose, vel = np.zeros(3), np.zeros(2)
+    centre = np.array([2.0, 0.05])
+    pv = np.array(person_velocity)
+    actions: list[SafetyAction] = []
+    least = math.inf
+    for k in range(round(seconds / PERIOD)):
+        t = k * PERIOD
+        person = _person(tuple(centre), radius=0.25)
+        noisy = pv + rng.normal(0.0, 0.03, size=2)  # a tracker's velocity estimate
+        sl.shared_movers = _movers(person, tuple(noisy), t)
+        verdict = sl.guard(observe(person, tuple(pose), tuple(vel), time=t), np.zeros(2))
+        actions.append(verdict.action)
+        for _ in range(2):  # the drive at 20 Hz
+            new = drive_response(model, vel, verdict.command, PERIOD / 2)
+            pose = model.step(pose, 0.5 * (vel + new), PERIOD / 2)
+            vel = new
+        centre = centre + pv * PERIOD
+        least = min(
+            least, float(points_clearance(sl.footprint, pose, _person(tuple(centre), 0.25)))
+        )
+    return least, actions
+
+
+def test_a_person_faster_than_the_robot_walking_at_it_head_on_is_evaded() -> None:
+    """The soak's worst case: an oblivious person at 0.4 m/s (the robot's top speed is 0.3
+    m/s) walking straight at a robot that would stand still."""
+    least, actions = _walk_at(SafetyConfig(), (-0.4, 0.0))
+    assert SafetyAction.EVADE in actions
+    assert least > 0.0
+    # without evasion the person walks into the robot
+    least_off, actions_off = _walk_at(SafetyConfig(evade=False), (-0.4, 0.0))
+    assert least_off == 0.0 and SafetyAction.EVADE not in actions_off

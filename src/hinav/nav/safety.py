@@ -147,6 +147,14 @@ class SafetyConfig(Config):
     track_moving: Bool = Field(
         True, description="Check moving obstacles along their velocity (own tracker if needed)."
     )
+    near_moving: NonNegFloat = Field(
+        1.0,
+        description="Within this clearance of a moving obstacle the speed is capped at "
+        "near_moving_speed (speed and separation monitoring; 0: off) [m].",
+    )
+    near_moving_speed: NonNegFloat = Field(
+        0.15, description="Speed cap near a moving obstacle [m/s]."
+    )
     evade: Bool = Field(
         True,
         description="Move out of the way of a moving obstacle that would hit the robot "
@@ -164,9 +172,20 @@ class SafetyConfig(Config):
         "before the evasion ends [m].",
     )
     evade_spread: NonNegFloat = Field(
-        0.05,
+        0.1,
         description="A moving obstacle's predicted position is uncertain by this much per "
         "second ahead: evading, the clearance from it is counted this much smaller [m/s].",
+    )
+    evade_speed_share: UnitFloat = Field(
+        1.0,
+        description="Escapes are predicted at this share of their speed at most (and at "
+        "the share of the odometry the robot was seen to move, slip); they are sent at "
+        "full speed [-].",
+    )
+    evade_corridor: NonNegFloat = Field(
+        1.0,
+        description="Escapes keep within this distance of the global path (or do not get "
+        "farther from it than the robot is); 0: anywhere [m].",
     )
     evade_stick: NonNegFloat = Field(
         0.5,
@@ -469,6 +488,7 @@ class _MonitorState:
     odometer: float = 0.0  # [m] distance by odometry
     trail: deque[tuple[float, FloatArray, float]] = field(default_factory=deque)
     failing_since: float | None = None
+    drive_share: float = 1.0  # [-] pose displacement / odometry over the slip window
 
 
 class SafetyLayer:
@@ -536,6 +556,12 @@ class SafetyLayer:
         """``(E, 2)`` escapes: speed [m/s], heading relative to the robot's [rad]."""
         self._last_escape: tuple[float, float] | None = None  # (speed, world heading) sent
         self._stick = round(config.evade_stick / self.step)
+        path = context.global_path
+        self._path_tree = (
+            cKDTree(path.resample(0.05).points)
+            if config.evade_corridor > 0 and path.length > 0
+            else None
+        )
         self.evade_reach = r_c + speed * (config.evade_horizon + stop_time) + self.margin + 0.05
         self.reset()
 
@@ -655,6 +681,8 @@ class SafetyLayer:
             drive_last = float(np.mean([o for _, _, o in list(m.trail)[-3:]]))
             driven = drive_last - drive_first
             moved = float(np.hypot(*(last - first)))
+            # how much of the odometry the body really moves (for the escapes' predictions)
+            m.drive_share = min(max((moved + _SLIP_ALLOWANCE) / driven, 0.3), 1.0)
             if moved + _SLIP_ALLOWANCE < cfg.slip_ratio * driven:
                 return Fault(
                     FaultKind.ACTUATION,
@@ -745,11 +773,17 @@ class SafetyLayer:
             n > 0 and invalid > cfg.max_invalid_beams * n
         )
         cap = cfg.stale_scale if stale else 1.0
-        scales = cap * self.scales
+        cap_reason = "stale_scan"
         static = self._static_points(obs, self.reach)
         movers = self._movers(obs)
         moving, velocities = self._moving_points(movers, obs, self.reach, float(self.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
+        if cfg.near_moving > 0 and len(moving) and abs(float(command[0])) > cfg.near_moving_speed:
+            near = float(points_clearance(self.footprint, pose, moving))
+            if near < cfg.near_moving and cfg.near_moving_speed / abs(float(command[0])) < cap:
+                cap = cfg.near_moving_speed / abs(float(command[0]))
+                cap_reason = "moving_obstacle"
+        scales = cap * self.scales
         candidates = scales[:, None] * command[None, :]
         # one more before the full stop: the command's turn alone (a robot inside the margin
         # can often turn away in place where any forward motion would get closer)
@@ -801,16 +835,21 @@ class SafetyLayer:
             action = SafetyAction.SLOW
         if action is not SafetyAction.NONE and not reason:
             if k == 0:
-                reason = "stale_scan"
+                reason = cap_reason
             elif float(clear_static[0].min()) < need:
                 reason = "obstacle"
             else:
                 reason = "moving_obstacle"
         out = candidates[k].copy() if scale > 0.0 or turning else np.zeros(2)
-        # about to stand still (a stop, a slowdown, the tracker braking): is that safe
-        # from the moving obstacles?
+        # about to stand still (a stop, a slowdown, the tracker braking, a crawl or a turn
+        # in place): is that safe from the moving obstacles?
         velocity = np.asarray(obs.velocity, dtype=float)
-        slowing = abs(float(out[0])) < abs(float(velocity[0])) - 1e-3 or not np.any(out != 0.0)
+        crawl = 0.5 * max(abs(self.model.limits.max_speed), abs(self.model.limits.min_speed))
+        slowing = (
+            abs(float(out[0])) < abs(float(velocity[0])) - 1e-3
+            or not np.any(out != 0.0)
+            or abs(float(out[0])) <= crawl
+        )
         previous_escape, self._last_escape = self._last_escape, None
         evading = previous_escape is not None
         if cfg.evade and movers is not None and (slowing or evading or reason == "unavoidable"):
@@ -838,11 +877,13 @@ class SafetyLayer:
         comes latest, then whose first margin violation comes latest, is sent if it is
         better on those two than both the stop and ``command``; last cycle's escape counts
         ``evade_stick`` seconds later on both (no dithering between escapes of nearly
-        equal merit: the person's velocity is a noisy estimate), then the gentlest (slower,
-        then turning less), then the one with the most clearance. ``None`` when nothing is
-        better.
+        equal merit: the person's velocity is a noisy estimate) and wins a tie, then the
+        gentlest (slower, then turning less), then the one with the most clearance.
+        ``None`` when nothing is better.
 
-        The clearance from a moving obstacle is counted ``evade_spread t`` smaller at
+        Escapes are predicted at ``evade_speed_share`` of their speed and sent at full
+        speed: one that only just outruns a person in the model fails on a drive that
+        slips. The clearance from a moving obstacle is counted ``evade_spread t`` smaller at
         ``t`` seconds ahead (its velocity is an estimate). Over the first second (the
         command check's horizon), the moving obstacles' current
         scan points also count as standing still (a person who stops); after that, only
@@ -908,7 +949,7 @@ class SafetyLayer:
             self.model,
             pose,
             velocity,
-            speeds,
+            min(self.config.evade_speed_share, self._m.drive_share) * speeds,
             headings,
             hold=self.config.evade_horizon,
             step=self.step,
@@ -916,14 +957,26 @@ class SafetyLayer:
         )
         clear = clearance(rollouts)
         first, contact = merit(clear, need)
+        if self._path_tree is not None:  # leaving the corridor counts as a margin violation
+            d_path = self._path_tree.query(rollouts[..., :2].reshape(-1, 2))[0]
+            d_path = np.asarray(d_path).reshape(rollouts.shape[:2])
+            out = d_path > max(self.config.evade_corridor, float(d_path[0, 0]) + 0.05)
+            first = np.minimum(first, np.where(np.any(out, axis=1), np.argmax(out, axis=1), never))
         held_first, held_contact = merit(held_clear, need)
         worst = clear.min(axis=1)
         bonus = np.zeros(len(first), dtype=int)
         if previous_escape is not None:
             bonus[0] = self._stick
         index = np.arange(len(first))
+        fresh = bonus == 0  # last cycle's escape first on a tie
         order = np.lexsort(
-            (-worst, index, -np.minimum(first + bonus, never), -np.minimum(contact + bonus, never))
+            (
+                -worst,
+                index,
+                fresh,
+                -np.minimum(first + bonus, never),
+                -np.minimum(contact + bonus, never),
+            )
         )
         best = int(order[0])
         if (int(contact[best]), int(first[best])) <= max(
@@ -931,8 +984,9 @@ class SafetyLayer:
         ):
             return None
         self._last_escape = (float(speeds[best]), float(headings[best]))
+        escape = np.array([speeds[best], commands[best, 1]])  # at full speed
         return SafetyVerdict(
-            commands[best].copy(),
+            np.asarray(self.model.saturate(escape), dtype=float),
             SafetyAction.EVADE,
             "moving_obstacle",
             float(worst[best]),

@@ -73,6 +73,12 @@ class TrackingConfig(Config):
     range_margin: NonNegFloat = Field(
         0.3, description="Points this close to the lidar's maximum range are not tracked [m]."
     )
+    coast: NonNegFloat = Field(
+        1.0,
+        le=10.0,
+        description="A moving track that is not seen (a dropped scan, an occlusion) keeps "
+        "its velocity this long, then stands still [s].",
+    )
     memory: NonNegFloat = Field(
         6.0, description="Keep off where a moving track has been this recently [s]."
     )
@@ -234,15 +240,19 @@ class MovingObstacleTracker:
         new_tracks: list[Track] = []
         used: set[int] = set()
         if self.tracks and len(centroids) and dt is not None and dt > 0:
-            old = np.array([t.centroid + t.velocity * dt for t in self.tracks])
+            old = np.array([t.centroid + t.velocity * (time - t.seen_at) for t in self.tracks])
             d = np.linalg.norm(centroids[:, None, :] - old[None, :, :], axis=2)
+            # an established track wins a near tie against one just started (a cluster that
+            # split for a scan, by a dropped beam, and joins again)
+            young = np.array([t.age < cfg.min_age for t in self.tracks])
+            d = d + np.where(young, 0.5 * cfg.cluster_distance, 0.0)[None, :]
             for i in np.argsort(d.min(axis=1)):
                 j = int(np.argmin(np.where([k in used for k in range(len(old))], np.inf, d[i])))
                 if d[i, j] > cfg.gate or j in used:
                     continue
                 used.add(j)
                 prev = self.tracks[j]
-                measured = (centroids[i] - prev.centroid) / dt
+                measured = (centroids[i] - prev.centroid) / max(time - prev.seen_at, dt)
                 jumped = float(np.hypot(*measured)) > cfg.max_speed
                 trail = [(tt, c) for tt, c in prev.trail if time - tt <= cfg.memory]
                 trail.append((time, centroids[i]))
@@ -251,9 +261,10 @@ class MovingObstacleTracker:
                     vel = prev.velocity.copy()
                     moving_for = prev.moving_for
                 else:
-                    vel = _fitted_velocity(trail, time, fit_from, cfg.velocity_window)
-                    if vel is None:
-                        vel = cfg.smoothing * measured + (1.0 - cfg.smoothing) * prev.velocity
+                    fitted = _fitted_velocity(trail, time, fit_from, cfg.velocity_window)
+                    if fitted is None:
+                        fitted = cfg.smoothing * measured + (1.0 - cfg.smoothing) * prev.velocity
+                    vel = fitted
                     moving = float(np.hypot(*vel)) >= cfg.min_speed
                     if moving and old_scan is not None:
                         d_old = old_scan.distance(clusters[i])
@@ -288,11 +299,13 @@ class MovingObstacleTracker:
                         seen_at=time,
                     )
                 )
-        # a moving track that was not seen this scan (occluded, merged with a wall) is kept
-        # for ``memory`` seconds: where it has been is still worth keeping off
+        # a moving track that was not seen this scan (occluded, merged with a wall, a
+        # dropped scan) is kept for ``memory`` seconds: where it has been is still worth
+        # keeping off; for ``coast`` seconds it is predicted to walk on
         for j, t in enumerate(self.tracks):
             if j not in used and t.moved_at is not None and time - t.moved_at <= cfg.memory:
-                t.velocity = np.zeros(2)
+                if time - t.seen_at > cfg.coast + 1e-9:
+                    t.velocity = np.zeros(2)
                 new_tracks.append(t)
         self.tracks = new_tracks
         return self.moving()
@@ -314,12 +327,14 @@ class MovingObstacleTracker:
         cfg = self.config
         out: list[FloatArray] = []
         for t in self.moving():
+            points = t.points
             if self.time is not None and t.seen_at < self.time:
                 out.append(t.points)  # not seen now: keep its last points
+                points = t.points + t.velocity * (self.time - t.seen_at)  # coasting
             travel = t.speed * cfg.horizon
             n = max(int(np.ceil(travel / cfg.sweep_step)), 1)
             shifts = np.linspace(0.0, cfg.horizon, n + 1)[1:, None] * t.velocity[None, :]
-            out.append((t.points[None, :, :] + shifts[:, None, :]).reshape(-1, 2))
+            out.append((points[None, :, :] + shifts[:, None, :]).reshape(-1, 2))
             if len(t.trail) > 1:
                 past = np.array([c for _, c in t.trail])
                 keep = [0]

@@ -1,0 +1,57 @@
+"""The moving-obstacle tracker: velocity fitting and merged clusters."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hinav.planning.tracking import MovingObstacleTracker, TrackingConfig
+
+PERIOD = 0.1  # [s] scan period
+
+
+def _arc(centre: np.ndarray, radius: float = 0.25) -> np.ndarray:
+    """The half of a disc seen from the origin, in beam order (by angle) [m]."""
+    facing = np.arctan2(-centre[1], -centre[0])
+    a = facing + np.linspace(-np.pi / 2, np.pi / 2, 15)
+    pts = centre + radius * np.column_stack([np.cos(a), np.sin(a)])
+    return pts[np.argsort(np.arctan2(pts[:, 1], pts[:, 0]))]
+
+
+def _walk(config: TrackingConfig, scans: int, *, box_from: int | None = None) -> list[np.ndarray]:
+    """A person walking at (-0.35, 0.1) m/s seen by a noisily localised robot (each scan
+    shifted by 1.2 cm of noise, as a pose error does); the tracked velocities per scan."""
+    rng = np.random.default_rng(7)
+    tracker = MovingObstacleTracker(config)
+    start, velocity = np.array([3.0, -0.5]), np.array([-0.35, 0.1])
+    out = []
+    for k in range(scans):
+        pts = _arc(start + velocity * k * PERIOD)
+        if box_from is not None and k >= box_from:  # a box right beside the person
+            box = pts.mean(axis=0) + np.array([0.0, 0.3]) + 0.05 * np.arange(6)[:, None] * [1, 0]
+            pts = np.vstack([pts, box])
+            pts = pts[np.argsort(np.arctan2(pts[:, 1], pts[:, 0]))]
+        tracker.update(pts + rng.normal(0.0, 0.012, size=2), k * PERIOD)
+        moving = tracker.moving()
+        out.append(moving[0].velocity.copy() if moving else np.full(2, np.nan))
+    return out
+
+
+def test_the_velocity_is_fitted_over_the_window_not_scan_to_scan() -> None:
+    truth = np.array([-0.35, 0.1])
+    fitted = np.array(_walk(TrackingConfig(), 40)[20:])
+    smoothed = np.array(_walk(TrackingConfig(velocity_window=0.0), 40)[20:])
+    err_fit = np.linalg.norm(fitted - truth, axis=1)
+    err_smooth = np.linalg.norm(smoothed - truth, axis=1)
+    assert np.all(np.isfinite(err_fit)) and err_fit.max() < 0.06
+    assert err_fit.mean() < 0.5 * err_smooth.mean()
+
+
+def test_a_centroid_jump_from_a_merged_cluster_leaves_the_velocity() -> None:
+    """A box appearing beside the person merges with them into one cluster: the centroid
+    jumps 10 cm in one scan (1 m/s) without anyone moving that fast."""
+    truth = np.array([-0.35, 0.1])
+    config = TrackingConfig(max_speed=0.8)
+    v = np.array(_walk(config, 30, box_from=20))
+    assert np.linalg.norm(v[20] - truth) < 0.1  # the jump is not a measurement
+    ungated = np.array(_walk(TrackingConfig(max_speed=100.0), 30, box_from=20))
+    assert np.linalg.norm(ungated[20] - truth) > np.linalg.norm(v[20] - truth)
