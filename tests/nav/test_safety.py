@@ -269,8 +269,10 @@ def test_a_person_walking_at_the_robot_stops_it() -> None:
     verdict = sl.guard(observe(person), np.array([0.3, 0.0]))
     assert verdict.action in (SafetyAction.SLOW, SafetyAction.STOP)
     assert verdict.reason in ("moving_obstacle", "unavoidable")
-    still = SafetyLayer(
-        SafetyConfig(evade=False), context(), movers=_movers(person, (0.0, 0.0), 0.0)
+    still = SafetyLayer(  # (without the speed cap near people, tested below)
+        SafetyConfig(evade=False, near_moving=0.0),
+        context(),
+        movers=_movers(person, (0.0, 0.0), 0.0),
     )
     assert still.guard(observe(person), np.array([0.3, 0.0])).action is SafetyAction.NONE
 
@@ -573,10 +575,10 @@ def test_heading_escapes_turn_to_their_heading_within_the_limits_then_stop() -> 
 
 def _walk_at(
     config: SafetyConfig, person_velocity: tuple[float, float], seconds: float = 10.0
-) -> tuple[float, list[SafetyAction]]:
+) -> tuple[float, list[SafetyAction], float]:
     """A robot told to stand still at the origin, a person starting 2 m ahead and walking
-    at ``person_velocity`` [m/s]; closed loop with the drive model. The least clearance [m]
-    and the actions."""
+    at ``person_velocity`` [m/s]; closed loop with the drive model. The least clearance
+    [m], the actions and the farthest the robot got from its path (the x axis) [m]."""
     rng = np.random.default_rng(3)
     sl = SafetyLayer(config, context())
     model = sl.model
@@ -584,7 +586,7 @@ def _walk_at(
     centre = np.array([2.0, 0.05])
     pv = np.array(person_velocity)
     actions: list[SafetyAction] = []
-    least = math.inf
+    least, off_path = math.inf, 0.0
     for k in range(round(seconds / PERIOD)):
         t = k * PERIOD
         person = _person(tuple(centre), radius=0.25)
@@ -597,18 +599,47 @@ def _walk_at(
             pose = model.step(pose, 0.5 * (vel + new), PERIOD / 2)
             vel = new
         centre = centre + pv * PERIOD
-        least = min(
-            least, float(points_clearance(sl.footprint, pose, _person(tuple(centre), 0.25)))
-        )
-    return least, actions
+        person_now = _person(tuple(centre), 0.25)
+        least = min(least, float(points_clearance(sl.footprint, pose, person_now)))
+        off_path = max(off_path, abs(float(pose[1])))
+    return least, actions, off_path
 
 
 def test_a_person_faster_than_the_robot_walking_at_it_head_on_is_evaded() -> None:
     """The soak's worst case: an oblivious person at 0.4 m/s (the robot's top speed is 0.3
     m/s) walking straight at a robot that would stand still."""
-    least, actions = _walk_at(SafetyConfig(), (-0.4, 0.0))
+    config = SafetyConfig()
+    least, actions, off_path = _walk_at(config, (-0.4, 0.0))
     assert SafetyAction.EVADE in actions
     assert least > 0.0
+    assert off_path <= config.evade_corridor + 0.05  # the escape keeps near the path
     # without evasion the person walks into the robot
-    least_off, actions_off = _walk_at(SafetyConfig(evade=False), (-0.4, 0.0))
+    least_off, actions_off, _ = _walk_at(SafetyConfig(evade=False), (-0.4, 0.0))
     assert least_off == 0.0 and SafetyAction.EVADE not in actions_off
+
+
+def test_the_speed_is_capped_near_a_moving_obstacle() -> None:
+    person = _person((1.2, 0.6), radius=0.25)  # 0.6 m beside the path, within 1 m
+    walking = SafetyLayer(SafetyConfig(), context(), movers=_movers(person, (0.0, 0.3), 0.0))
+    verdict = walking.guard(observe(person), np.array([0.3, 0.1]))
+    assert verdict.action is SafetyAction.SLOW and verdict.reason == "moving_obstacle"
+    assert abs(verdict.command[0]) <= 0.15 + 1e-9
+    np.testing.assert_allclose(verdict.command[1] / verdict.command[0], 0.1 / 0.3)  # curvature
+    # the same shape never seen moving (a box) is an obstacle like any other: no cap
+    still = SafetyLayer(SafetyConfig(), context(), movers=MovingObstacleTracker())
+    assert still.guard(observe(person), np.array([0.3, 0.1])).action is SafetyAction.NONE
+    off = SafetyLayer(
+        SafetyConfig(near_moving=0.0), context(), movers=_movers(person, (0.0, 0.3), 0.0)
+    )
+    assert off.guard(observe(person), np.array([0.3, 0.1])).action is SafetyAction.NONE
+
+
+def test_the_monitor_measures_how_much_of_the_odometry_the_robot_moves() -> None:
+    sl = _at_speed()
+    # the body moves 75 % of what the wheels report: slip, but not a fault
+    verdicts = drive(sl, 40, pose_at=lambda k: (0.75 * 0.3 * k * PERIOD, 0.0, 0.0))
+    assert all(v.fault is None for v in verdicts)
+    assert 0.7 <= sl._m.drive_share <= 0.85
+    clean = _at_speed()
+    drive(clean, 40)
+    assert clean._m.drive_share == 1.0

@@ -55,3 +55,24 @@ def test_a_centroid_jump_from_a_merged_cluster_leaves_the_velocity() -> None:
     assert np.linalg.norm(v[20] - truth) < 0.1  # the jump is not a measurement
     ungated = np.array(_walk(TrackingConfig(max_speed=100.0), 30, box_from=20))
     assert np.linalg.norm(ungated[20] - truth) > np.linalg.norm(v[20] - truth)
+
+
+def test_a_person_lost_for_a_moment_is_predicted_to_walk_on() -> None:
+    """A dropped scan or an occlusion: the track coasts on its velocity for ``coast``
+    seconds, then it is kept where it was last seen, standing (for ``memory`` seconds)."""
+    tracker = MovingObstacleTracker(TrackingConfig())
+    start, velocity = np.array([3.0, -0.5]), np.array([-0.35, 0.1])
+    for k in range(20):
+        tracker.update(_arc(start + velocity * k * PERIOD), k * PERIOD)
+    wall = np.column_stack([np.full(40, 6.0), np.linspace(-2.0, 2.0, 40)])  # far, static
+    for k in range(20, 26):  # 0.6 s without the person
+        tracker.update(wall, k * PERIOD)
+    (lost,) = tracker.moving()
+    np.testing.assert_allclose(lost.velocity, velocity, atol=0.05)
+    predicted = tracker.predicted_points()
+    ahead = lost.points + velocity * 0.6  # where the person is now
+    assert np.min(np.linalg.norm(predicted[:, None] - ahead.mean(axis=0), axis=2)) < 0.3
+    for k in range(26, 36):  # 1.6 s in all: it no longer walks on
+        tracker.update(wall, k * PERIOD)
+    (kept,) = tracker.moving()
+    np.testing.assert_array_equal(kept.velocity, [0.0, 0.0])

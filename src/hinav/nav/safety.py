@@ -34,7 +34,21 @@ already within the margin, a candidate is acceptable if it does not get closer. 
 candidate is acceptable (a moving obstacle that will reach the robot whatever it does),
 the one whose violation comes latest, then the one that keeps the most clearance, then
 the slowest, is sent (reason ``unavoidable``). While the scan is stale (no new scan for
-1.5 periods) or mostly invalid, the speed is capped at ``stale_scale``.
+1.5 periods) or mostly invalid, the speed is capped at ``stale_scale``; within
+``near_moving`` of a moving obstacle it is capped at ``near_moving_speed`` (speed and
+separation monitoring, as ISO/TS 15066 asks of robots near people: a person who turns
+towards a robot a metre away is met at a crawl, not at full speed).
+
+**Evasion.** Standing still is no defence against a person who walks at the robot, and
+one faster than the robot cannot be outrun. Whenever the command slows the robot down or
+is a crawl (or the layer evaded last cycle), :meth:`SafetyLayer._evade` follows the
+moving obstacles ``evade_horizon`` seconds ahead; when both a stop and the command (then a
+stop) would be met, it sends the best of a set of escapes (turn to one of
+``evade_headings`` headings at half or full speed, then brake), ranked by when they are
+first met. The escapes are predicted with the share of the odometry the robot was seen
+to move (slip), keep within ``evade_corridor`` of the global path, count a mover's
+clearance ``evade_spread`` m/s smaller per second ahead (its velocity is an estimate),
+and last cycle's escape is kept unless another is ``evade_stick`` seconds better.
 
 **Fault monitor.** The inputs are checked before the command (a fault sticks: from then
 on every command is a stop, and the episode ends with the fault's status once the robot
@@ -778,8 +792,10 @@ class SafetyLayer:
         movers = self._movers(obs)
         moving, velocities = self._moving_points(movers, obs, self.reach, float(self.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
-        if cfg.near_moving > 0 and len(moving) and abs(float(command[0])) > cfg.near_moving_speed:
-            near = float(points_clearance(self.footprint, pose, moving))
+        if cfg.near_moving > 0 and movers is not None and abs(command[0]) > cfg.near_moving_speed:
+            r_c = self.footprint.circumscribed_radius
+            close, _ = self._moving_points(movers, obs, r_c + cfg.near_moving, 0.0)
+            near = float(points_clearance(self.footprint, pose, close)) if len(close) else math.inf
             if near < cfg.near_moving and cfg.near_moving_speed / abs(float(command[0])) < cap:
                 cap = cfg.near_moving_speed / abs(float(command[0]))
                 cap_reason = "moving_obstacle"
