@@ -17,7 +17,9 @@ def _arc(centre: np.ndarray, radius: float = 0.25) -> np.ndarray:
     return pts[np.argsort(np.arctan2(pts[:, 1], pts[:, 0]))]
 
 
-def _walk(config: TrackingConfig, scans: int, *, box_from: int | None = None) -> list[np.ndarray]:
+def _walk(
+    config: TrackingConfig, scans: int, *, box_from: int | None = None, box_points: int = 6
+) -> list[np.ndarray]:
     """A person walking at (-0.35, 0.1) m/s seen by a noisily localised robot (each scan
     shifted by 1.2 cm of noise, as a pose error does); the tracked velocities per scan."""
     rng = np.random.default_rng(7)
@@ -27,7 +29,8 @@ def _walk(config: TrackingConfig, scans: int, *, box_from: int | None = None) ->
     for k in range(scans):
         pts = _arc(start + velocity * k * PERIOD)
         if box_from is not None and k >= box_from:  # a box right beside the person
-            box = pts.mean(axis=0) + np.array([0.0, 0.3]) + 0.05 * np.arange(6)[:, None] * [1, 0]
+            step = 0.3 / box_points * np.arange(box_points)[:, None] * [1, 0]
+            box = pts.mean(axis=0) + np.array([0.0, 0.3]) + step
             pts = np.vstack([pts, box])
             pts = pts[np.argsort(np.arctan2(pts[:, 1], pts[:, 0]))]
         tracker.update(pts + rng.normal(0.0, 0.012, size=2), k * PERIOD)
@@ -76,3 +79,12 @@ def test_a_person_lost_for_a_moment_is_predicted_to_walk_on() -> None:
         tracker.update(wall, k * PERIOD)
     (kept,) = tracker.moving()
     np.testing.assert_array_equal(kept.velocity, [0.0, 0.0])
+
+
+def test_a_cluster_that_doubles_in_one_scan_is_a_merge_not_a_measurement() -> None:
+    """A large box joining the person's cluster: the centroid shifts by less than
+    ``max_speed`` allows, but the point count nearly doubles; the velocity is kept."""
+    truth = np.array([-0.35, 0.1])
+    v = np.array(_walk(TrackingConfig(), 30, box_from=20, box_points=12))
+    assert np.linalg.norm(v[20] - truth) < 0.1
+    assert np.all(np.linalg.norm(v[20:] - truth, axis=1) < 0.15)

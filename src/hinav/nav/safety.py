@@ -162,7 +162,7 @@ class SafetyConfig(Config):
         True, description="Check moving obstacles along their velocity (own tracker if needed)."
     )
     near_moving: NonNegFloat = Field(
-        1.0,
+        0.6,
         description="Within this clearance of a moving obstacle the speed is capped at "
         "near_moving_speed (speed and separation monitoring; 0: off) [m].",
     )

@@ -7,22 +7,21 @@ than ``cluster_distance`` belong together); clusters no larger than ``max_size``
 carts, boxes) are tracked from scan to scan by nearest centroid within a gate, and their
 velocity is the least-squares slope of its centroid over the last ``velocity_window``
 seconds (smoothed exponentially while the track is younger). Two clusters merging or one
-splitting (the point count changes by more than 60 %, or the centroid jumps faster than
-``max_speed``) leave the velocity as it was, and the fit starts again from there. A
-track that has moved consistently faster than ``min_speed`` for ``min_age`` scans is
-*moving*; its points are swept along its velocity over ``horizon`` seconds, and placed
-along its trail of the last ``memory`` seconds, and added to the obstacles the planner
-avoids: the local path passes behind the person rather than in front of them, and keeps
-off the stretch a person paces back and forth on (people in shared spaces come back; a
-constant-velocity guess alone misses every turn).
+splitting (the centroid jumps by half the cluster distance as the point count changes by
+more than 60 %, or the centroid jumps faster than ``max_speed``) leave the velocity as
+it was, and the fit starts again from there. A track that has moved consistently faster
+than ``min_speed`` for ``min_age`` scans is *moving*; its points are swept along its
+velocity over ``horizon`` seconds, and placed along its trail of the last ``memory``
+seconds, and added to the obstacles the planner avoids: the local path passes behind the
+person rather than in front of them, and keeps off the stretch a person paces back and
+forth on (people in shared spaces come back; a constant-velocity guess alone misses
+every turn).
 
 Large clusters (walls, racks) are never tracked: the visible part of a wall slides as the
 robot drives and would read as motion. For the same reason a cluster only counts as
 moving when its *points* moved, not just its centroid: at least half of them must lie
 farther than ``displacement`` from the surface seen ``baseline`` seconds earlier (that
-scan's points joined beam to beam into segments where they are close), and that surface
-must pass within ``max_size / 2`` of where the cluster was then by its velocity (an
-obstacle that appears, or comes into view, is new everywhere without having moved). The
+scan's points joined beam to beam into segments where they are close). The
 centroid of a box shifts as the robot drives around it and its sides come into view, and
 the beams' hits slide along a wall as the robot moves, but the surfaces are still where
 they were.
@@ -261,10 +260,12 @@ class MovingObstacleTracker:
                 prev = self.tracks[j]
                 measured = (centroids[i] - prev.centroid) / max(time - prev.seen_at, dt)
                 n_new, n_old = len(clusters[i]), len(prev.points)
+                shift = float(np.hypot(*(centroids[i] - prev.centroid - prev.velocity * dt)))
                 resized = (
                     max(n_new, n_old) > 1.6 * min(n_new, n_old)
                     and abs(n_new - n_old) >= cfg.min_points
-                )  # two clusters merged, or one split (its centroid jumps)
+                    and shift > 0.5 * cfg.cluster_distance
+                )  # two clusters merged, or one split: the centroid jumps as the size does
                 jumped = resized or float(np.hypot(*measured)) > cfg.max_speed
                 trail = [(tt, c) for tt, c in prev.trail if time - tt <= cfg.memory]
                 trail.append((time, centroids[i]))
@@ -279,15 +280,9 @@ class MovingObstacleTracker:
                     vel = fitted
                     moving = float(np.hypot(*vel)) >= cfg.min_speed
                     if moving and old_scan is not None:
-                        t_old, surface = old_scan
+                        _, surface = old_scan
                         d_old = surface.distance(clusters[i])
-                        # ... and was seen where it came from (an obstacle that appears,
-                        # or comes into view, is new everywhere without having moved)
-                        came_from = centroids[i] - vel * (time - t_old)
-                        seen = float(surface.distance(came_from[None, :])[0])
-                        moving = bool(np.mean(d_old > cfg.displacement) >= 0.5) and bool(
-                            seen <= 0.5 * cfg.max_size
-                        )
+                        moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
                     moving_for = prev.moving_for + 1 if moving else 0
                 moved_at = prev.moved_at
                 if prev.age + 1 >= cfg.min_age and moving_for >= cfg.min_age - 1:
