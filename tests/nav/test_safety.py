@@ -619,7 +619,7 @@ def test_a_person_faster_than_the_robot_walking_at_it_head_on_is_evaded() -> Non
 
 
 def test_the_speed_is_capped_near_a_moving_obstacle() -> None:
-    person = _person((1.2, 0.6), radius=0.25)  # 0.6 m beside the path, within 1 m
+    person = _person((0.8, 0.4), radius=0.25)  # 0.5 m clear of the robot, within 0.6 m
     walking = SafetyLayer(SafetyConfig(), context(), movers=_movers(person, (0.0, 0.3), 0.0))
     verdict = walking.guard(observe(person), np.array([0.3, 0.1]))
     assert verdict.action is SafetyAction.SLOW and verdict.reason == "moving_obstacle"

@@ -37,7 +37,7 @@ the slowest, is sent (reason ``unavoidable``). While the scan is stale (no new s
 1.5 periods) or mostly invalid, the speed is capped at ``stale_scale``; within
 ``near_moving`` of a moving obstacle it is capped at ``near_moving_speed`` (speed and
 separation monitoring, as ISO/TS 15066 asks of robots near people: a person who turns
-towards a robot a metre away is met at a crawl, not at full speed).
+towards a robot close by is met at a crawl, not at full speed).
 
 **Evasion.** Standing still is no defence against a person who walks at the robot, and
 one faster than the robot cannot be outrun. Whenever the command slows the robot down or
