@@ -450,7 +450,8 @@ def heading_rollouts(
         nxt = np.clip(w[:, j] + np.clip(cmd - w[:, j], -dw, dw), -w_max[:, j + 1], w_max[:, j + 1])
         yaw = yaw + 0.5 * (w[:, j] + nxt) * step
         w[:, j + 1] = nxt
-    mean = 0.5 * (np.stack([v, w], axis=-1)[:, 1:] + np.stack([v, w], axis=-1)[:, :-1])
+    vel = np.stack([v, w], axis=-1)
+    mean = 0.5 * (vel[:, 1:] + vel[:, :-1])
     poses = model.rollout(np.asarray(pose, dtype=float), mean, step)
     first_cmd = np.asarray(model.saturate(np.column_stack([spd, first])), dtype=float)
     return poses, first_cmd
@@ -576,6 +577,8 @@ class SafetyLayer:
             if config.evade_corridor > 0 and path.length > 0
             else None
         )
+        self.crawl = 0.5 * speed
+        """[m/s] A command this slow is as good as standing still: the evasion is consulted."""
         self.evade_reach = r_c + speed * (config.evade_horizon + stop_time) + self.margin + 0.05
         self.reset()
 
@@ -792,12 +795,13 @@ class SafetyLayer:
         movers = self._movers(obs)
         moving, velocities = self._moving_points(movers, obs, self.reach, float(self.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
-        if cfg.near_moving > 0 and movers is not None and abs(command[0]) > cfg.near_moving_speed:
+        speed = abs(float(command[0]))
+        if cfg.near_moving > 0 and movers is not None and speed > cfg.near_moving_speed:
             r_c = self.footprint.circumscribed_radius
             close, _ = self._moving_points(movers, obs, r_c + cfg.near_moving, 0.0)
             near = float(points_clearance(self.footprint, pose, close)) if len(close) else math.inf
-            if near < cfg.near_moving and cfg.near_moving_speed / abs(float(command[0])) < cap:
-                cap = cfg.near_moving_speed / abs(float(command[0]))
+            if near < cfg.near_moving and cfg.near_moving_speed / speed < cap:
+                cap = cfg.near_moving_speed / speed
                 cap_reason = "moving_obstacle"
         scales = cap * self.scales
         candidates = scales[:, None] * command[None, :]
@@ -860,11 +864,10 @@ class SafetyLayer:
         # about to stand still (a stop, a slowdown, the tracker braking, a crawl or a turn
         # in place): is that safe from the moving obstacles?
         velocity = np.asarray(obs.velocity, dtype=float)
-        crawl = 0.5 * max(abs(self.model.limits.max_speed), abs(self.model.limits.min_speed))
         slowing = (
             abs(float(out[0])) < abs(float(velocity[0])) - 1e-3
             or not np.any(out != 0.0)
-            or abs(float(out[0])) <= crawl
+            or abs(float(out[0])) <= self.crawl
         )
         previous_escape, self._last_escape = self._last_escape, None
         evading = previous_escape is not None
@@ -897,13 +900,14 @@ class SafetyLayer:
         gentlest (slower, then turning less), then the one with the most clearance.
         ``None`` when nothing is better.
 
-        Escapes are predicted at ``evade_speed_share`` of their speed and sent at full
-        speed: one that only just outruns a person in the model fails on a drive that
-        slips. The clearance from a moving obstacle is counted ``evade_spread t`` smaller at
-        ``t`` seconds ahead (its velocity is an estimate). Over the first second (the
-        command check's horizon), the moving obstacles' current
-        scan points also count as standing still (a person who stops); after that, only
-        their predicted positions: an escape may pass behind a person.
+        Escapes are predicted at the share of the odometry the robot was seen to move (the
+        monitor's slip measurement, at most ``evade_speed_share``) and sent at full speed:
+        one that only just outruns a person in the model fails on a drive that slips. The
+        clearance from a moving obstacle is counted ``evade_spread t`` smaller at ``t``
+        seconds ahead (its velocity is an estimate). Over the first second (the command
+        check's horizon), the moving obstacles' current scan points also count as standing
+        still (a person who stops); after that, only their predicted positions: an escape
+        may pass behind a person.
         """
         duration = float(self.evade_times[-1])
         moving, velocities = self._moving_points(movers, obs, self.evade_reach, duration)

@@ -21,10 +21,9 @@ Large clusters (walls, racks) are never tracked: the visible part of a wall slid
 robot drives and would read as motion. For the same reason a cluster only counts as
 moving when its *points* moved, not just its centroid: at least half of them must lie
 farther than ``displacement`` from the surface seen ``baseline`` seconds earlier (that
-scan's points joined beam to beam into segments where they are close). The
-centroid of a box shifts as the robot drives around it and its sides come into view, and
-the beams' hits slide along a wall as the robot moves, but the surfaces are still where
-they were.
+scan's points joined beam to beam into segments where they are close). The centroid of a
+box shifts as the robot drives around it and its sides come into view, and the beams'
+hits slide along a wall as the robot moves, but the surfaces are still where they were.
 """
 
 from __future__ import annotations
@@ -196,15 +195,11 @@ class MovingObstacleTracker:
         self.time = None
         self.history = []
 
-    def _old_scan(self, time: float) -> tuple[float, _Surface] | None:
-        """The stored scan (its time and surface) closest to ``baseline`` seconds before
-        ``time``."""
+    def _old_scan(self, time: float) -> _Surface | None:
+        """The stored scan closest to ``baseline`` seconds before ``time``."""
         target = time - self.config.baseline
-        old = [(abs(t - target), t, tree) for t, tree in self.history if t <= target + 1e-9]
-        if not old:
-            return None
-        _, t_old, tree = min(old, key=lambda x: x[0])
-        return t_old, tree
+        old = [(abs(t - target), tree) for t, tree in self.history if t <= target + 1e-9]
+        return min(old, key=lambda x: x[0])[1] if old else None
 
     def update(
         self,
@@ -280,8 +275,7 @@ class MovingObstacleTracker:
                     vel = fitted
                     moving = float(np.hypot(*vel)) >= cfg.min_speed
                     if moving and old_scan is not None:
-                        _, surface = old_scan
-                        d_old = surface.distance(clusters[i])
+                        d_old = old_scan.distance(clusters[i])
                         moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
                     moving_for = prev.moving_for + 1 if moving else 0
                 moved_at = prev.moved_at
