@@ -141,11 +141,19 @@ def test_straight_line_is_tracked_exactly_from_the_path(make: Any) -> None:
 @pytest.mark.parametrize("make", [make_mpc, make_adaptive_mpc])
 def test_straight_line_offset_shrinks(make: Any) -> None:
     r = run(make, straight_path(), start=np.array([0.0, 0.05, 0.0]), max_time=25.0)
-    # With Q = 0.8 I (Table 1) a 0.15-0.6 m horizon trades lateral error against heading
-    # error, so an offset decays slowly but steadily: measured 0.05 -> 0.017 m (standard)
-    # and 0.05 -> 0.028 m (adaptive) over the 6 m line, never growing.
+    # The rejoining reference leads back onto the path: 0.05 m -> 0.1 mm (standard) and
+    # 0 (adaptive) over the 6 m line, never growing.
     assert np.all(np.diff(r.lateral) <= 1e-6)
-    assert r.lateral[-1] < 0.7 * 0.05
+    assert r.lateral[-1] < 0.002
+    # With the states on the path, Q = 0.8 I (Table 1) and a 0.15-0.6 m horizon trade
+    # lateral error against heading error, so the offset decays slowly: measured 0.05 ->
+    # 0.017 m (standard) and 0.05 -> 0.028 m (adaptive).
+    slow = run(
+        make, straight_path(), {"rejoin_distance": 0.0}, start=np.array([0.0, 0.05, 0.0]),
+        max_time=25.0,
+    )  # fmt: skip
+    assert np.all(np.diff(slow.lateral) <= 1e-6)
+    assert 0.01 < slow.lateral[-1] < 0.7 * 0.05
 
 
 @pytest.mark.parametrize("make", [make_mpc, make_adaptive_mpc])
@@ -184,19 +192,22 @@ def sharp_s_bend_path() -> Path:
 def test_adaptive_vs_standard_iae(capsys: pytest.CaptureFixture[str]) -> None:
     """Report the IAE of the standard and the adaptive MPC (both readings of p_r).
 
-    Measured with the defaults (unicycle, 0.3 m/s), IAE x / y [m s]:
+    Measured with the defaults (unicycle, 0.3 m/s, rejoining reference), IAE x / y [m s]:
 
     ==================  ===============  ===============  ===============
     path                standard         horizon_end      preview
     ==================  ===============  ===============  ===============
-    curvy               0.0057 / 0.0096  0.0142 / 0.0286  0.0084 / 0.0216
-    S-bend (r 0.4 m)    0.0061 / 0.0150  0.0073 / 0.0244  0.0532 / 0.1514
-    S-bend (polyline)   0.0148 / 0.0406  0.0163 / 0.1155  0.24 / 3.84 (stalls)
+    curvy               0.0039 / 0.0059  0.0034 / 0.0075  0.0077 / 0.0159
+    S-bend (r 0.4 m)    0.0066 / 0.0173  0.0080 / 0.0262  0.0372 / 0.1706
+    S-bend (polyline)   0.0146 / 0.0323  0.0422 / 0.1542  0.1364 / 0.6533
     ==================  ===============  ===============  ===============
 
-    The standard MPC is best on this exact plant; horizon_end beats preview on both
-    S-bends (the avoidance case the adaptation is for), so it is the default. Only the
-    measured S-bend ordering and loose bounds are asserted; the numbers are printed.
+    With the states on the path (``rejoin_distance: 0``) they were 0.0057 / 0.0096,
+    0.0142 / 0.0286, 0.0084 / 0.0216; 0.0061 / 0.0150, 0.0073 / 0.0244, 0.0532 / 0.1514;
+    0.0148 / 0.0406, 0.0163 / 0.1155, 0.24 / 3.84 (preview stalled). The standard MPC is
+    best on this exact plant; horizon_end beats preview on both S-bends (the avoidance
+    case the adaptation is for). Only the measured S-bend ordering and loose bounds are
+    asserted; the numbers are printed.
     """
     rows = []
     paths = (("curvy", curvy_path()), ("s-bend", s_bend_path()), ("polyline", sharp_s_bend_path()))
@@ -225,17 +236,24 @@ def test_adaptive_helps_on_the_polyline_s_bend_with_a_model_error(
     the adaptive MPC (horizon_end reading) tracks the DWA-like polyline S-bend better than
     the standard one. (The default ``speed`` reading does not: 0.1132 / 0.4591.)
 
-    Measured IAE x / y [m s]: standard 0.1149 / 0.3848, adaptive 0.0788 / 0.2150
+    Measured IAE x / y [m s] with the reference states on the path (``rejoin_distance:
+    0``, the paper's reading, asserted): standard 0.1149 / 0.3848, adaptive 0.0788 / 0.2150
     (-31 % / -44 %, the size of the paper's Table 3 reductions; part of it comes from the
-    adaptive MPC driving about 10 % slower, 25.8 s vs 22.6 s).
+    adaptive MPC driving about 10 % slower, 25.8 s vs 22.6 s). With the default rejoining
+    reference both change and only y stays better: standard 0.1022 / 0.2617, adaptive
+    0.1141 / 0.2263 (printed).
     """
     path = sharp_s_bend_path()
-    std = run(make_mpc, path, yaw_gain=0.8)
-    ada = run(make_adaptive_mpc, path, {"reference_point": "horizon_end"}, yaw_gain=0.8)
+    on_path = {"rejoin_distance": 0.0}
+    std = run(make_mpc, path, on_path, yaw_gain=0.8)
+    ada = run(make_adaptive_mpc, path, {"reference_point": "horizon_end", **on_path}, yaw_gain=0.8)
     assert ada.iae_x < std.iae_x and ada.iae_y < std.iae_y
+    std_r = run(make_mpc, path, yaw_gain=0.8)
+    ada_r = run(make_adaptive_mpc, path, {"reference_point": "horizon_end"}, yaw_gain=0.8)
     with capsys.disabled():
-        print(
-            f"\n[IAE x/y m s, yaw gain 0.8] polyline: standard {std.iae_x:.4f}/{std.iae_y:.4f} "
-            f"({std.duration:.1f} s)  adaptive {ada.iae_x:.4f}/{ada.iae_y:.4f} "
-            f"({ada.duration:.1f} s)"
-        )
+        for label, a, b in (("on the path", std, ada), ("rejoining", std_r, ada_r)):
+            print(
+                f"\n[IAE x/y m s, yaw gain 0.8, {label}] polyline: standard "
+                f"{a.iae_x:.4f}/{a.iae_y:.4f} ({a.duration:.1f} s)  adaptive "
+                f"{b.iae_x:.4f}/{b.iae_y:.4f} ({b.duration:.1f} s)"
+            )

@@ -45,7 +45,7 @@ is a crawl (or the layer evaded last cycle), :meth:`SafetyLayer._evade` follows 
 moving obstacles ``evade_horizon`` seconds ahead; when both a stop and the command (then a
 stop) would be met, it sends the best of a set of escapes (turn to one of
 ``evade_headings`` headings at half or full speed, then brake), ranked by when they are
-first met. The escapes are predicted with the share of the odometry the robot was seen
+first met as predicted, then with the spread below. The escapes are predicted with the share of the odometry the robot was seen
 to move (slip), keep within ``evade_corridor`` of the global path, count a mover's
 clearance ``evade_spread`` m/s smaller per second ahead (its velocity is an estimate),
 and last cycle's escape is kept unless another is ``evade_stick`` seconds better.
@@ -893,8 +893,11 @@ class SafetyLayer:
         ``None``. Otherwise the escapes (:func:`heading_rollouts`: two speeds times
         ``evade_headings`` headings, and last cycle's escape, at its world heading) are
         held for ``evade_horizon`` seconds and then stop. The escape whose first contact
-        comes latest, then whose first margin violation comes latest, is sent if it is
-        better on those two than both the stop and ``command``; last cycle's escape counts
+        on the movers' predicted paths comes latest (never, at best), then whose first
+        contact with the spread taken off comes latest, then whose first margin violation
+        does, is sent if it is better on those three than both the stop and ``command``:
+        a stop that the prediction says a mover walks into loses to an escape it does not,
+        even when the spread makes both touch (the spread only ranks); last cycle's escape counts
         ``evade_stick`` seconds later on both (no dithering between escapes of nearly
         equal merit: the person's velocity is a noisy estimate) and wins a tie, then the
         gentlest (slower, then turning less), then the one with the most clearance.
@@ -923,18 +926,17 @@ class SafetyLayer:
             fixed_static = static
         short = min(self.steps, self.evade_steps) + 1  # samples checked with them as static
 
-        def clearance(rollouts: FloatArray) -> FloatArray:
-            clear = np.minimum(
-                points_clearance(self.footprint, rollouts, static),
-                moving_clearance(self.footprint, rollouts, self.evade_times, moving, velocities)
-                - self.config.evade_spread * self.evade_times,
-            )
+        def clearance(rollouts: FloatArray) -> tuple[FloatArray, FloatArray]:
+            """Clearance as predicted and with the mover's spread taken off."""
+            fixed = points_clearance(self.footprint, rollouts, static)
             if len(fixed_static) > len(static):
-                clear[:, :short] = np.minimum(
-                    clear[:, :short],
+                fixed[:, :short] = np.minimum(
+                    fixed[:, :short],
                     points_clearance(self.footprint, rollouts[:, :short], fixed_static),
                 )
-            return clear
+            mover = moving_clearance(self.footprint, rollouts, self.evade_times, moving, velocities)
+            spread = self.config.evade_spread * self.evade_times
+            return np.minimum(fixed, mover), np.minimum(fixed, mover - spread)
 
         never = self.evade_steps + 1
 
@@ -956,7 +958,7 @@ class SafetyLayer:
                 ),
             ]
         )  # fmt: skip
-        held_clear = clearance(held)
+        held_nominal, held_clear = clearance(held)
         exit_need = need + (self.config.evade_exit_margin if previous_escape is not None else 0.0)
         if np.any(merit(held_clear, exit_need)[0] == never):  # standing still is safe
             return None
@@ -975,14 +977,16 @@ class SafetyLayer:
             step=self.step,
             steps=self.evade_steps,
         )
-        clear = clearance(rollouts)
+        nominal, clear = clearance(rollouts)
         first, contact = merit(clear, need)
+        hit = merit(nominal, 0.0)[1]  # contact as predicted, without the spread
         if self._path_tree is not None:  # leaving the corridor counts as a margin violation
             d_path = self._path_tree.query(rollouts[..., :2].reshape(-1, 2))[0]
             d_path = np.asarray(d_path).reshape(rollouts.shape[:2])
             out = d_path > max(self.config.evade_corridor, float(d_path[0, 0]) + 0.05)
             first = np.minimum(first, np.where(np.any(out, axis=1), np.argmax(out, axis=1), never))
         held_first, held_contact = merit(held_clear, need)
+        held_hit = merit(held_nominal, 0.0)[1]
         worst = clear.min(axis=1)
         bonus = np.zeros(len(first), dtype=int)
         if previous_escape is not None:
@@ -996,11 +1000,12 @@ class SafetyLayer:
                 fresh,
                 -np.minimum(first + bonus, never),
                 -np.minimum(contact + bonus, never),
+                -np.minimum(hit + bonus, never),
             )
         )
         best = int(order[0])
-        if (int(contact[best]), int(first[best])) <= max(
-            (int(held_contact[k]), int(held_first[k])) for k in (0, 1)
+        if (int(hit[best]), int(contact[best]), int(first[best])) <= max(
+            (int(held_hit[k]), int(held_contact[k]), int(held_first[k])) for k in (0, 1)
         ):
             return None
         self._last_escape = (float(speeds[best]), float(headings[best]))

@@ -52,6 +52,17 @@ plant the standard MPC tracks within a millimetre, and the adaptive one's short 
 on straights (Np = 5, Nc = 2 with mu = 0.4) only lose accuracy; its median solve time is
 about 15 % lower (0.39 vs 0.46 ms).
 
+**Rejoining reference** (``rejoin_distance``, beyond the paper; both trackers). With the
+reference states on the path, ``Q = 0.8 I`` weighs the heading error as much as the
+lateral one, and over a 0.5-1 s horizon turning towards the path costs more than it
+gains: a 0.4 m offset on a straight shrank to 0.23 m (adaptive) / 0.14 m (standard) over
+6 m, so a robot that left an avoidance path late stopped beside the goal. The states
+are therefore moved towards the robot by its lateral offset decaying as
+``exp(-(s - s_near) / rejoin_distance)``, with the headings of that approach curve
+(:func:`rejoin`): the same 0.4 m offset is 0.06 m after 1.7 m. The unit-path figures
+above were measured with the states on the path (``rejoin_distance: 0``);
+``tests/control/test_mpc_closed_loop.py`` prints both.
+
 **Never crash, never drive blind** (``info["fallback"]``): when a solve fails, misses its
 deadline or returns something non-finite, the tracker applies, in this order,
 
@@ -99,6 +110,7 @@ from hinav.control.mpc.reference import (
 from hinav.control.reference import ProjectionTracker
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
+from hinav.core.path import Path
 from hinav.nav.registry import CONTROLLERS
 from hinav.nav.types import Reference, StackContext, TrackerOutput
 
@@ -127,6 +139,11 @@ class MPCConfig(Config):
     )
     max_lateral_accel: PosFloat = Field(0.5, description="Speed-profile limit [m/s^2].")
     min_speed: NonNegFloat = Field(0.05, description="Reference speed floor while driving [m/s].")
+    rejoin_distance: NonNegFloat = Field(
+        1.0,
+        description="Decay length of the lateral offset the reference states start with, so "
+        "that they lead from the robot back onto the path; 0: states on the path [m].",
+    )
     inject_failure_rate: UnitFloat = Field(
         0.0, description="Probability that a solve is reported failed (fault injection) [-]."
     )
@@ -165,6 +182,40 @@ class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
         if self.horizon_ratio <= 0.0:
             raise ValueError("horizon_ratio must be > 0")
         return self
+
+
+def rejoin(
+    traj: ReferenceTrajectory, path: Path, s_near: float, lateral: float, distance: float
+) -> ReferenceTrajectory:
+    """Reference states that lead from the robot's lateral offset back onto the path.
+
+    With states on the path, Q's yaw term holds the robot parallel to it and a lateral
+    offset decays by about 1 cm per metre driven (measured: 0.40 m -> 0.23 m over 6 m at
+    0.3 m/s, both MPCs). Here the state at station ``s`` is moved to the robot's side by
+    ``e(s) = lateral exp(-(s - s_near) / distance)`` along the path's normal, and its heading
+    turned by ``atan(de/ds)``: the reference the MPC tracks is an approach curve that meets
+    the path about ``3 distance`` ahead. Inputs are unchanged.
+
+    Args:
+        traj: The reference on the path.
+        path: The path.
+        s_near: Arc length of the robot's projection [m].
+        lateral: Signed lateral offset of the robot, positive left of the path [m].
+        distance: Decay length [m]; <= 0 or a non-finite offset returns ``traj``.
+
+    Returns:
+        The moved reference (headings wrapped to (-pi, pi]).
+    """
+    if distance <= 0.0 or not math.isfinite(lateral) or lateral == 0.0:
+        return traj
+    ds = np.maximum(traj.stations[1:] - s_near, 0.0)
+    e = lateral * np.exp(-ds / distance)
+    heading = np.asarray(path.heading_at(traj.stations[1:]), dtype=float)
+    states = traj.states.copy()
+    states[:, 0] -= e * np.sin(heading)
+    states[:, 1] += e * np.cos(heading)
+    states[:, 2] = np.angle(np.exp(1j * (states[:, 2] + np.arctan(-e / distance))))
+    return ReferenceTrajectory(stations=traj.stations, states=states, inputs=traj.inputs)
 
 
 def stop_command(problem: MPCProblem, prev_input: FloatArray) -> FloatArray:
@@ -346,7 +397,13 @@ class MPCTracker:
         )
         step = self._horizons(path, proj.s, proj.distance, measured, s_grid, v_grid)
         self._d_f = step.d_f
-        traj = self._reference(path, step, s_grid, v_grid)
+        traj = rejoin(
+            self._reference(path, step, s_grid, v_grid),
+            path,
+            step.s_near,
+            proj.lateral,
+            cfg.rejoin_distance,
+        )
         info.update(
             np=step.np,
             nc=step.nc,
