@@ -157,3 +157,33 @@ def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
         scan=scan_of(box, np.array([5.0, 0.0, 0.0]), 0.0),
     )  # fmt: skip
     assert p._backoff(far, ObstacleView.from_scan(far.scan), None) is None
+
+
+def test_goal_approach_from_beside_the_end_of_the_path() -> None:
+    """At the global path's end but 0.4 m beside the goal (an avoidance that rejoined late),
+    the layer drives a straight local path to the goal that stops there; with the goal
+    within tolerance, or ``goal_approach: false``, it stays on the global path."""
+    p = layer()
+    far = disc((15.0, 2.0), 0.2)
+    pose = np.array([20.0, 0.4, 0.0])
+    out = p.plan(obs(pose, far, 0.0))
+    assert out.reference.kind == "local" and out.info["planner_state"] == "approach"
+    np.testing.assert_allclose(out.reference.path.start, pose[:2])
+    np.testing.assert_allclose(out.reference.path.end, [20.0, 0.0])
+    assert out.reference.stop_at_end
+    # followed to its end, the layer is nominal again
+    out = p.plan(obs(np.array([20.0, 0.01, -np.pi / 2]), far, 1.0))
+    assert out.mode is Mode.NOMINAL and out.reference.kind == "global"
+
+    assert layer(goal_approach=False).plan(obs(pose, far, 0.0)).reference.kind == "global"
+    near = np.array([20.0, 0.15, 0.0])  # within the 0.2 m goal tolerance
+    assert layer().plan(obs(near, far, 0.0)).reference.kind == "global"
+    # far from the path's end (0.4 m beside it): tracking the global path rejoins it
+    assert layer().plan(obs(np.array([10.0, 0.4, 0.0]), far, 0.0)).reference.kind == "global"
+
+
+def test_goal_approach_is_not_taken_through_an_obstacle() -> None:
+    p = layer()
+    post = disc((20.0, 0.25), 0.05)  # between the robot and the goal
+    out = p.plan(obs(np.array([20.0, 0.55, 0.0]), post, 0.0))
+    assert out.info["planner_state"] != "approach"

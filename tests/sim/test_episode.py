@@ -83,3 +83,38 @@ def test_default_scenario_succeeds_with_the_full_stack() -> None:
     assert result.status == "succeeded", result.metrics
     assert result.planner == "improved-dwa" and result.controller == "adaptive-mpc"
     assert result.metrics["min_clearance_m"] > 0.05
+
+
+@pytest.mark.parametrize("start", [[6.0, 0.45, 0.0], [6.4, 0.3, 0.0]])
+def test_robot_beside_or_past_the_goal_still_reaches_it(start: list[float]) -> None:
+    """Beside the end of the path, or past it: the tracker alone stops at the path's end
+    (stuck, 0.3-0.45 m from the goal); the layer's goal approach drives there."""
+    data = small_scene().model_dump()
+    data["world"]["obstacles"] = []
+    data["start"] = start
+    data["sim"]["progress"] = {"distance": 0.1, "time": 5.0}
+    ok = run_episode(build_scenario(ScenarioSpec.model_validate(data)))
+    assert ok.status == "succeeded", ok.metrics
+    assert ok.metrics["time_s"] < 5.0
+    data["planner"] = {"goal_approach": False}
+    off = run_episode(build_scenario(ScenarioSpec.model_validate(data)))
+    assert off.status == "stuck"
+
+
+def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
+    """0.4 m beside a straight global path: the reference leads back onto it (the MPC's
+    ``rejoin_distance``, 1 m), so the offset is below 0.07 m after 2 m; with the reference
+    on the path (``rejoin_distance: 0``), Q's yaw term holds it at 0.34 m."""
+    data = small_scene().model_dump()
+    data["world"]["obstacles"] = []
+    data["start"] = [0.0, 0.4, 0.0]
+
+    def offset_after_2m(params: dict[str, float]) -> float:
+        data["controller"] = params
+        result = run_episode(build_scenario(ScenarioSpec.model_validate(data)))
+        assert result.status == "succeeded"
+        x, y = np.asarray(result.log["x"]), np.asarray(result.log["y"])
+        return float(abs(y[np.searchsorted(x, 2.0)]))
+
+    assert offset_after_2m({}) < 0.07
+    assert offset_after_2m({"rejoin_distance": 0.0}) > 0.25

@@ -114,6 +114,7 @@ def build_context(scenario: Scenario, global_path: Path, seed: int) -> StackCont
         control_period=scenario.spec.sim.control_period,
         prior=prior,
         seed=seed,
+        goal_tolerance=scenario.spec.sim.goal_tolerance,
     )
 
 

@@ -110,6 +110,7 @@ class StackContext:
         control_period: T [s].
         prior: The prior knowledge of static obstacles (a distance field), or ``None``.
         seed: Seed for any randomised component.
+        goal_tolerance: The goal counts as reached within this distance [m].
     """
 
     robot: Robot
@@ -118,6 +119,7 @@ class StackContext:
     control_period: float
     prior: Any = None
     seed: int = 0
+    goal_tolerance: float = 0.2
 
     @property
     def goal_xy(self) -> FloatArray:

@@ -128,6 +128,15 @@ class PlannerConfig(Config):
         le=100.0,
         description="Largest lateral offset from the global path for a via point [m].",
     )
+    goal_approach: Bool = Field(
+        True,
+        description="Within approach_distance of the global path's end and farther than the "
+        "goal tolerance from the goal (off to the side after an avoidance, or past it), "
+        "follow a straight local path to the goal when it is clear (beyond the paper) [-].",
+    )
+    approach_distance: PosFloat = Field(
+        0.5, description="Path left at which the goal approach is considered [m]."
+    )
     track_moving: Bool = Field(
         True,
         description="Track moving clusters in the scan and avoid where they are going "
@@ -200,6 +209,8 @@ class HierarchicalPlanner:
         self._failed_in_a_row = 0  # replans that found no local path since the last success
         self._backoff_at = -np.inf  # when the last back-off path was made [s]
         self._stopped = False
+        self._approaching = False  # following a straight path to the goal (see _approach)
+        self._approach_at = -np.inf  # when the last approach path was made [s]
 
     def _global_ref(self, speed: float | None = None) -> Reference:
         return Reference(
@@ -250,6 +261,7 @@ class HierarchicalPlanner:
                 self._stopped = True
             else:
                 self._stopped = False
+                self._approach(obs, view, gp.s, tr)
         else:
             self._avoidance_step(obs, view, gp.s, risk, tr)
 
@@ -267,7 +279,8 @@ class HierarchicalPlanner:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
-        info["planner_state"] = "stopped" if self._stopped else str(self.mode)
+        state = "approach" if self._approaching and self.mode is Mode.AVOIDANCE else str(self.mode)
+        info["planner_state"] = "stopped" if self._stopped else state
         info["replans"] = self.replans
         if tr is not None:
             tr["subgoal"] = None if self.subgoal is None else self.subgoal.tolist()
@@ -318,6 +331,9 @@ class HierarchicalPlanner:
             return
         lp = self._lproj.project(self.local, obs.pose, self.version)
         remaining = self.local.length - lp.s
+        if self._approaching:
+            self._approach_step(obs, view, lp, remaining)
+            return
         lateral, heading = _lateral_and_heading(self.global_path, s_global, obs.pose)
         on_global = lateral <= cfg.exit_lateral and heading <= cfg.exit_heading
         dwell = obs.time - self.avoid_since >= cfg.min_avoid_time
@@ -405,7 +421,53 @@ class HierarchicalPlanner:
         self.command_hint = None
         self._stopped = False
         self._backing_off = False
+        self._approaching = False
         self.version += 1
+
+    def _approach(
+        self, obs: Observation, view: ObstacleView, s_global: float, tr: dict[str, Any] | None
+    ) -> None:
+        """Drive straight to the goal when the global path is used up but the goal is not
+        reached (the tracker stops at the path's end: beside the goal after an avoidance
+        that rejoined late, or past it), if that straight path keeps the safety margin."""
+        cfg = self.config
+        if not cfg.goal_approach or obs.time - self._approach_at < cfg.retry_period:
+            return
+        if self.global_path.length - s_global > cfg.approach_distance:
+            return
+        here = np.asarray(obs.pose[:2], dtype=float)
+        goal = self.context.goal_xy
+        if not np.all(np.isfinite(here)) or (
+            float(np.linalg.norm(goal - here)) <= self.context.goal_tolerance
+        ):
+            return
+        path = Path(np.vstack([here, goal]))
+        s = np.append(np.arange(0.0, path.length, 0.05), path.length)
+        clear, _ = path_clearance(path, s, view, self.offsets, self.radius)
+        if float(np.min(clear)) < self.margin:
+            return
+        self._approach_at = obs.time
+        self._adopt(obs, view, path, False, goal, None)
+        self._approaching = True
+        if tr is not None:
+            tr["approach"] = path.points.tolist()
+
+    def _approach_step(
+        self, obs: Observation, view: ObstacleView, lp: Any, remaining: float
+    ) -> None:
+        """Follow the approach path to its end; give it up when it is blocked, left or
+        leads nowhere (the nominal mode then stops at the goal or tries again)."""
+        cfg = self.config
+        moving = abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05
+        if moving:
+            self._still_since = obs.time
+        if (
+            remaining < APPROACH_DONE
+            or lp.distance > cfg.replan_deviation
+            or obs.time - self._still_since >= cfg.stall_time
+            or self._local_clearance(lp.s, view) < 0.5 * self.margin
+        ):
+            self._to_nominal()
 
     def _local_clearance(self, s_local: float, view: ObstacleView) -> float:
         """Smallest footprint clearance [m] along the local path ahead (look-ahead long)."""
@@ -554,6 +616,7 @@ class HierarchicalPlanner:
         self.mode = Mode.AVOIDANCE
         self._stopped = False
         self._backing_off = backing_off
+        self._approaching = False
         self._failed_in_a_row = 0
         self._still_since = obs.time
         self.version += 1
@@ -598,6 +661,8 @@ class HierarchicalPlanner:
         return Path(np.vstack([here, here + length * dirs[k]]))
 
 
+APPROACH_DONE = 0.02
+"""[m] An approach path is finished with this much of it left."""
 BACKOFF_DIRECTIONS = 16
 """Directions a back-off path is tried in (evenly spaced)."""
 BACKOFF_AFTER_FAILURES = 3
