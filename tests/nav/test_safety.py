@@ -574,16 +574,20 @@ def test_heading_escapes_turn_to_their_heading_within_the_limits_then_stop() -> 
 
 
 def _walk_at(
-    config: SafetyConfig, person_velocity: tuple[float, float], seconds: float = 10.0
+    config: SafetyConfig,
+    person_velocity: tuple[float, float],
+    seconds: float = 10.0,
+    start: tuple[float, float] = (2.0, 0.05),
 ) -> tuple[float, list[SafetyAction], float]:
-    """A robot told to stand still at the origin, a person starting 2 m ahead and walking
-    at ``person_velocity`` [m/s]; closed loop with the drive model. The least clearance
-    [m], the actions and the farthest the robot got from its path (the x axis) [m]."""
+    """A robot told to stand still at the origin, a person starting at ``start`` (2 m
+    ahead) and walking at ``person_velocity`` [m/s]; closed loop with the drive model. The
+    least clearance [m], the actions and the farthest the robot got from its path (the x
+    axis) [m]."""
     rng = np.random.default_rng(3)
     sl = SafetyLayer(config, context())
     model = sl.model
     pose, vel = np.zeros(3), np.zeros(2)
-    centre = np.array([2.0, 0.05])
+    centre = np.array(start, dtype=float)
     pv = np.array(person_velocity)
     actions: list[SafetyAction] = []
     least, off_path = math.inf, 0.0
@@ -616,6 +620,22 @@ def test_a_person_faster_than_the_robot_walking_at_it_head_on_is_evaded() -> Non
     # without evasion the person walks into the robot
     least_off, actions_off, _ = _walk_at(SafetyConfig(evade=False), (-0.4, 0.0))
     assert least_off == 0.0 and SafetyAction.EVADE not in actions_off
+
+
+def test_a_person_seen_late_is_evaded_although_the_spread_says_every_escape_touches() -> None:
+    """Soak episode 53: the person turns at a waypoint and walks at 0.33 m/s on a line
+    0.11 m from the standing robot, 1.2 m away. With the spread (0.1 m/s) every escape
+    touches sooner than the stop does, but as predicted the stop is hit and an escape is
+    not; the escape wins."""
+    heading = np.array([-0.88, -0.47])
+    normal = np.array([0.47, -0.88])
+    start = tuple(-1.2 * heading + 0.11 * normal)
+    velocity = tuple(0.33 * heading)
+    least, actions, _ = _walk_at(SafetyConfig(), velocity, seconds=8.0, start=start)
+    assert SafetyAction.EVADE in actions
+    assert least > 0.0
+    least_off, _, _ = _walk_at(SafetyConfig(evade=False), velocity, seconds=8.0, start=start)
+    assert least_off == 0.0
 
 
 def test_the_speed_is_capped_near_a_moving_obstacle() -> None:
