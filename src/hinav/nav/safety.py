@@ -45,10 +45,11 @@ is a crawl (or the layer evaded last cycle), :meth:`SafetyLayer._evade` follows 
 moving obstacles ``evade_horizon`` seconds ahead; when both a stop and the command (then a
 stop) would be met, it sends the best of a set of escapes (turn to one of
 ``evade_headings`` headings at half or full speed, then brake), ranked by when they are
-first met as predicted, then with the spread below. The escapes are predicted with the share of the odometry the robot was seen
-to move (slip), keep within ``evade_corridor`` of the global path, count a mover's
-clearance ``evade_spread`` m/s smaller per second ahead (its velocity is an estimate),
-and last cycle's escape is kept unless another is ``evade_stick`` seconds better.
+first met as predicted, then with the spread below. The escapes are predicted with the
+share of the odometry the robot was seen to move (slip), keep within ``evade_corridor``
+of the global path, count a mover's clearance ``evade_spread`` m/s smaller per second
+ahead (its velocity is an estimate), and last cycle's escape is kept unless another is
+``evade_stick`` seconds better.
 
 **Fault monitor.** The inputs are checked before the command (a fault sticks: from then
 on every command is a stop, and the episode ends with the fault's status once the robot
