@@ -187,3 +187,30 @@ def test_goal_approach_is_not_taken_through_an_obstacle() -> None:
     post = disc((20.0, 0.25), 0.05)  # between the robot and the goal
     out = p.plan(obs(np.array([20.0, 0.55, 0.0]), post, 0.0))
     assert out.info["planner_state"] != "approach"
+
+
+def test_points_on_the_known_map_are_not_tracked() -> None:
+    """A pillar of the prior map is that pillar, not a mover: its scan points are left out
+    of the moving-obstacle tracker (``tracking.prior_margin``); a person beside it is not."""
+    from hinav.core.distance import DistanceField
+    from hinav.planning.perception import ObstacleView
+
+    mask = np.zeros((80, 120), dtype=bool)
+    rows, cols = np.mgrid[0:80, 0:120]
+    mask[np.hypot(cols * 0.05 + 0.025 - 3.0, rows * 0.05 + 0.025 - 2.0 - 1.0) <= 0.1] = True
+    prior = DistanceField.from_mask(mask, 0.05, origin=(0.0, -2.0))
+    pillar, person = disc((3.0, 1.0), 0.1), disc((3.0, 0.3), 0.2)
+    pose = np.array([1.0, 0.0, 0.0])
+    view = ObstacleView.from_scan(scan_of(np.vstack([pillar, person]), pose, 0.0), prior)
+
+    def planner(**tracking: float):  # type: ignore[no-untyped-def]
+        ctx = StackContext(
+            robot=ROBOT, global_path=PATH, goal=np.array([20.0, 0.0]), control_period=0.1,
+            prior=prior,
+        )  # fmt: skip
+        return PLANNERS.get("improved-dwa")({"tracking": tracking}, ctx)
+
+    kept = planner()._unmapped(view)
+    assert len(kept) and np.all(np.linalg.norm(kept - [3.0, 1.0], axis=1) > 0.3)
+    assert np.all(np.linalg.norm(kept - [3.0, 0.3], axis=1) < 0.25)  # the person's points
+    assert len(planner(prior_margin=0.0)._unmapped(view)) == len(view.points)

@@ -212,6 +212,19 @@ class HierarchicalPlanner:
         self._approaching = False  # following a straight path to the goal (see _approach)
         self._approach_at = -np.inf  # when the last approach path was made [s]
 
+    def _unmapped(self, view: ObstacleView) -> FloatArray:
+        """The scan points not explained by the prior map (``tracking.prior_margin``)."""
+        margin = self.config.tracking.prior_margin
+        if (
+            margin <= 0
+            or view.prior is None
+            or not view.prior.has_obstacles
+            or not len(view.points)
+        ):
+            return view.points
+        keep = np.asarray(view.prior.query(view.points)) > margin
+        return view.points[keep]
+
     def _global_ref(self, speed: float | None = None) -> Reference:
         return Reference(
             path=self.global_path,
@@ -228,7 +241,9 @@ class HierarchicalPlanner:
         view = ObstacleView.from_scan(obs.scan, self.context.prior)
         moving = 0
         if cfg.track_moving:
-            moving = len(self.movers.update(view.points, obs.time, view.origin, obs.scan.range_max))
+            moving = len(
+                self.movers.update(self._unmapped(view), obs.time, view.origin, obs.scan.range_max)
+            )
             predicted = self.movers.predicted_points()
             if len(predicted):
                 view = ObstacleView(

@@ -83,6 +83,12 @@ class TrackingConfig(Config):
     memory: NonNegFloat = Field(
         6.0, description="Keep off where a moving track has been this recently [s]."
     )
+    prior_margin: NonNegFloat = Field(
+        0.15,
+        description="Scan points this close to an obstacle of the known (prior) map are "
+        "that obstacle and are not tracked: a pillar's visible arc shifts as the robot "
+        "passes it and would read as motion (0: track every point) [m].",
+    )
 
 
 @dataclass
