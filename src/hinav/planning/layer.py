@@ -46,7 +46,7 @@ from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt, validate
 from hinav.control.reference import ProjectionTracker
 from hinav.core.geometry import wrap_angle
 from hinav.core.observation import Observation
-from hinav.core.path import Path
+from hinav.core.path import Path, Projection
 from hinav.nav.registry import PLANNERS
 from hinav.nav.types import Mode, PlanOutput, Reference, StackContext
 from hinav.planning.dwa import DWAConfig, DWAPlanner, LocalPathResult
@@ -468,7 +468,7 @@ class HierarchicalPlanner:
             tr["approach"] = path.points.tolist()
 
     def _approach_step(
-        self, obs: Observation, view: ObstacleView, lp: Any, remaining: float
+        self, obs: Observation, view: ObstacleView, lp: Projection, remaining: float
     ) -> None:
         """Follow the approach path to its end; give it up when it is blocked, left or
         leads nowhere (the nominal mode then stops at the goal or tries again)."""
