@@ -214,3 +214,29 @@ def test_points_on_the_known_map_are_not_tracked() -> None:
     assert len(kept) and np.all(np.linalg.norm(kept - [3.0, 1.0], axis=1) > 0.3)
     assert np.all(np.linalg.norm(kept - [3.0, 0.3], axis=1) < 0.25)  # the person's points
     assert len(planner(prior_margin=0.0)._unmapped(view)) == len(view.points)
+
+
+def test_a_robot_standing_inside_the_margin_in_nominal_mode_backs_off() -> None:
+    """Off the path and 0.05 m from a post after an evasion: the global path ahead is clear,
+    so nothing asks for a replan, and the safety layer refuses every forward command. After
+    ``stall_time`` of standing (a yaw-rate jitter is no progress) the layer backs off."""
+    post = disc((1.0, 0.55), 0.05)
+    pose = np.array([1.0, 0.3, 0.0])
+
+    def stand(p, seconds: float):  # type: ignore[no-untyped-def]
+        out = None
+        for k in range(round(seconds / 0.1)):
+            jitter = np.array([0.0, 0.1 if k % 2 else -0.1])
+            o = Observation(
+                time=0.1 * k, pose=pose, velocity=jitter, scan=scan_of(post, pose, 0.1 * k)
+            )
+            out = p.plan(o)
+        return out
+
+    out = stand(layer(), 1.5)
+    assert out.mode is Mode.NOMINAL and out.reference.kind == "global"
+    out = stand(layer(), 2.5)
+    assert out.reference.kind == "local" and out.mode is Mode.AVOIDANCE
+    end = out.reference.path.end
+    assert np.linalg.norm(end - [1.0, 0.55]) > np.linalg.norm(pose[:2] - [1.0, 0.55]) + 0.05
+    assert stand(layer(backoff=False), 2.5).reference.kind == "global"

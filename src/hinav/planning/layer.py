@@ -211,6 +211,7 @@ class HierarchicalPlanner:
         self._stopped = False
         self._approaching = False  # following a straight path to the goal (see _approach)
         self._approach_at = -np.inf  # when the last approach path was made [s]
+        self._anchor: FloatArray | None = None  # the pose progress is measured from
 
     def _unmapped(self, view: ObstacleView) -> FloatArray:
         """The scan points not explained by the prior map (``tracking.prior_margin``)."""
@@ -277,6 +278,8 @@ class HierarchicalPlanner:
             else:
                 self._stopped = False
                 self._approach(obs, view, gp.s, tr)
+                if self.mode is Mode.NOMINAL:
+                    self._unstick(obs, view, gp.s, tr)
         else:
             self._avoidance_step(obs, view, gp.s, risk, tr)
 
@@ -437,7 +440,23 @@ class HierarchicalPlanner:
         self._stopped = False
         self._backing_off = False
         self._approaching = False
+        self._anchor = None  # progress is measured afresh in nominal mode
         self.version += 1
+
+    def _standing(self, obs: Observation) -> float:
+        """How long [s] the robot has made no progress: moved less than
+        :data:`STALL_DISTANCE` and turned less than :data:`STALL_TURN` (a yaw-rate jitter
+        of a robot that goes nowhere does not count as motion); restarts with each path."""
+        pose = np.asarray(obs.pose, dtype=float)
+        a = self._anchor
+        if (
+            a is None
+            or float(np.hypot(pose[0] - a[0], pose[1] - a[1])) > STALL_DISTANCE
+            or abs(float(wrap_angle(pose[2] - a[2]))) > STALL_TURN
+        ):
+            self._anchor = pose.copy()
+            self._still_since = obs.time
+        return obs.time - self._still_since
 
     def _approach(
         self, obs: Observation, view: ObstacleView, s_global: float, tr: dict[str, Any] | None
@@ -467,19 +486,42 @@ class HierarchicalPlanner:
         if tr is not None:
             tr["approach"] = path.points.tolist()
 
+    def _unstick(
+        self, obs: Observation, view: ObstacleView, s_global: float, tr: dict[str, Any] | None
+    ) -> None:
+        """Back off when the robot has stood ``stall_time`` in nominal mode inside its
+        safety margin, short of the goal: the global path ahead is clear, but the safety
+        layer refuses every forward command (the robot ended an avoidance or an evasion
+        beside an obstacle, off the path), so no replan would ever be asked for."""
+        cfg = self.config
+        if (
+            not cfg.backoff
+            or self._standing(obs) < cfg.stall_time
+            or obs.time - self._backoff_at < BACKOFF_INTERVAL
+            or float(np.linalg.norm(self.context.goal_xy - obs.pose[:2]))
+            <= self.context.goal_tolerance
+        ):
+            return
+        ahead = self.global_path.point_at(min(s_global + 1.0, self.global_path.length))
+        path = self._backoff(obs, view, np.asarray(ahead, dtype=float))
+        if path is None:  # outside the margin: standing for another reason
+            return
+        self._backoff_at = obs.time
+        self.failures += 1
+        self._adopt(obs, view, path, False, None, None, backing_off=True)
+        if tr is not None:
+            tr["unstick"] = path.points.tolist()
+
     def _approach_step(
         self, obs: Observation, view: ObstacleView, lp: Projection, remaining: float
     ) -> None:
         """Follow the approach path to its end; give it up when it is blocked, left or
         leads nowhere (the nominal mode then stops at the goal or tries again)."""
         cfg = self.config
-        moving = abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05
-        if moving:
-            self._still_since = obs.time
         if (
             remaining < APPROACH_DONE
             or lp.distance > cfg.replan_deviation
-            or obs.time - self._still_since >= cfg.stall_time
+            or self._standing(obs) >= cfg.stall_time
             or self._local_clearance(lp.s, view) < 0.5 * self.margin
         ):
             self._to_nominal()
@@ -634,6 +676,7 @@ class HierarchicalPlanner:
         self._approaching = False
         self._failed_in_a_row = 0
         self._still_since = obs.time
+        self._anchor = np.asarray(obs.pose, dtype=float).copy()
         self.version += 1
 
     def _backoff(
@@ -676,6 +719,10 @@ class HierarchicalPlanner:
         return Path(np.vstack([here, here + length * dirs[k]]))
 
 
+STALL_DISTANCE = 0.05
+"""[m] Moving less than this (and turning less than STALL_TURN) is standing."""
+STALL_TURN = 0.2
+"""[rad] See STALL_DISTANCE."""
 APPROACH_DONE = 0.02
 """[m] An approach path is finished with this much of it left."""
 BACKOFF_DIRECTIONS = 16
