@@ -180,6 +180,9 @@ def test_goal_approach_from_beside_the_end_of_the_path() -> None:
     assert layer().plan(obs(near, far, 0.0)).reference.kind == "global"
     # far from the path's end (0.4 m beside it): tracking the global path rejoins it
     assert layer().plan(obs(np.array([10.0, 0.4, 0.0]), far, 0.0)).reference.kind == "global"
+    # on the path 0.4 m before its end: an ordinary arrival, the path leads there
+    on_path = layer().plan(obs(np.array([19.6, 0.02, 0.0]), far, 0.0))
+    assert on_path.reference.kind == "global" and on_path.mode is Mode.NOMINAL
 
 
 def test_goal_approach_is_not_taken_through_an_obstacle() -> None:

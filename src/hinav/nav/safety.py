@@ -899,7 +899,7 @@ class SafetyLayer:
         does, is sent if it is better on those three than both the stop and ``command``:
         a stop that the prediction says a mover walks into loses to an escape it does not,
         even when the spread makes both touch (the spread only ranks); last cycle's escape counts
-        ``evade_stick`` seconds later on both (no dithering between escapes of nearly
+        ``evade_stick`` seconds later on all three (no dithering between escapes of nearly
         equal merit: the person's velocity is a noisy estimate) and wins a tie, then the
         gentlest (slower, then turning less), then the one with the most clearance.
         ``None`` when nothing is better.

@@ -99,7 +99,10 @@ class PlannerConfig(Config):
     max_attempts: PosInt = Field(3, description="Sub-goal candidates tried per replan [-].")
     retry_period: PosFloat = Field(0.5, description="Wait after a failed replan [s].")
     stall_time: PosFloat = Field(
-        2.0, description="Replan when the robot has stood still this long in avoidance [s]."
+        2.0,
+        description="Replan when the robot has stood still this long in avoidance; give up "
+        "a goal approach, or back off in nominal mode from inside the margin, after this "
+        "long without progress [s].",
     )
     min_replan_interval: NonNegFloat = Field(
         0.3, description="Least time between two replans (except after a failure) [s]."
@@ -107,8 +110,9 @@ class PlannerConfig(Config):
     backoff: Bool = Field(
         True,
         description="When no local path can be generated from inside the safety margin "
-        "(three failed replans in a row, the robot at rest), back off: a short straight "
-        "path away from the obstacle (as nav2's backup recovery), at most every 5 s [-].",
+        "(three failed replans in a row, the robot at rest), or the robot has stood "
+        "stall_time inside it in nominal mode, back off: a short straight path away from "
+        "the obstacle (as nav2's backup recovery), at most every 5 s [-].",
     )
     accept_partial: Bool = Field(
         True, description="Use a local path that did not reach the sub-goal if it makes progress."
@@ -277,7 +281,7 @@ class HierarchicalPlanner:
                 self._stopped = True
             else:
                 self._stopped = False
-                self._approach(obs, view, gp.s, tr)
+                self._approach(obs, view, gp, tr)
                 if self.mode is Mode.NOMINAL:
                     self._unstick(obs, view, gp.s, tr)
         else:
@@ -448,6 +452,8 @@ class HierarchicalPlanner:
         :data:`STALL_DISTANCE` and turned less than :data:`STALL_TURN` (a yaw-rate jitter
         of a robot that goes nowhere does not count as motion); restarts with each path."""
         pose = np.asarray(obs.pose, dtype=float)
+        if not np.all(np.isfinite(pose)):
+            return 0.0  # no pose, no progress to judge (the safety layer stops the robot)
         a = self._anchor
         if (
             a is None
@@ -459,15 +465,20 @@ class HierarchicalPlanner:
         return obs.time - self._still_since
 
     def _approach(
-        self, obs: Observation, view: ObstacleView, s_global: float, tr: dict[str, Any] | None
+        self, obs: Observation, view: ObstacleView, gp: Projection, tr: dict[str, Any] | None
     ) -> None:
-        """Drive straight to the goal when the global path is used up but the goal is not
-        reached (the tracker stops at the path's end: beside the goal after an avoidance
-        that rejoined late, or past it), if that straight path keeps the safety margin."""
+        """Drive straight to the goal when the global path will be used up short of it
+        (the tracker stops at the path's end): within ``approach_distance`` of the end and
+        more than half the goal tolerance beside the path (an avoidance that rejoined
+        late), or past the end, if that straight path keeps the safety margin. A robot on
+        the path just follows it to the goal."""
         cfg = self.config
         if not cfg.goal_approach or obs.time - self._approach_at < cfg.retry_period:
             return
-        if self.global_path.length - s_global > cfg.approach_distance:
+        remaining = self.global_path.length - gp.s
+        if remaining > cfg.approach_distance:
+            return
+        if remaining > 1e-3 and not gp.distance > 0.5 * self.context.goal_tolerance:
             return
         here = np.asarray(obs.pose[:2], dtype=float)
         goal = self.context.goal_xy
@@ -475,7 +486,10 @@ class HierarchicalPlanner:
             float(np.linalg.norm(goal - here)) <= self.context.goal_tolerance
         ):
             return
-        path = Path(np.vstack([here, goal]))
+        try:
+            path = Path(np.vstack([here, goal]))
+        except ValueError:  # at the goal to the last digit: nothing to approach
+            return
         s = np.append(np.arange(0.0, path.length, 0.05), path.length)
         clear, _ = path_clearance(path, s, view, self.offsets, self.radius)
         if float(np.min(clear)) < self.margin:
@@ -530,7 +544,7 @@ class HierarchicalPlanner:
         """Smallest footprint clearance [m] along the local path ahead (look-ahead long)."""
         assert self.local is not None
         hi = min(self.local.length, s_local + self.config.lookahead)
-        if hi - s_local < 0.05:
+        if not np.isfinite(s_local) or hi - s_local < 0.05:
             return float("inf")
         s = np.arange(s_local, hi, 0.05)
         clear, _ = path_clearance(self.local, s, view, self.offsets, self.radius)

@@ -190,11 +190,13 @@ def rejoin(
     """Reference states that lead from the robot's lateral offset back onto the path.
 
     With states on the path, Q's yaw term holds the robot parallel to it and a lateral
-    offset decays by about 1 cm per metre driven (measured: 0.40 m -> 0.23 m over 6 m at
-    0.3 m/s, both MPCs). Here the state at station ``s`` is moved to the robot's side by
-    ``e(s) = lateral exp(-(s - s_near) / distance)`` along the path's normal, and its heading
-    turned by ``atan(de/ds)``: the reference the MPC tracks is an approach curve that meets
-    the path about ``3 distance`` ahead. Inputs are unchanged.
+    offset decays by about 3 cm per metre driven (measured: 0.40 m -> 0.23 m over 6 m at
+    0.3 m/s with the adaptive MPC, 0.14 m with the standard one). Here the state at
+    station ``s`` is moved to the robot's side by ``e(s) = lateral exp(-(s - s_near) /
+    distance)`` along the path's normal, and its heading turned by ``atan(de/ds)``: the
+    reference the MPC tracks is an approach curve that meets the path about ``3 distance``
+    ahead. Inputs are unchanged. Near the end of a path the last states keep part of the
+    offset (the planning layer's goal approach covers a robot that stops beside the goal).
 
     Args:
         traj: The reference on the path.
