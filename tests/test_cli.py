@@ -61,6 +61,14 @@ def test_failed_episode_exits_1(tmp_path: Path) -> None:
         (("max_speed: 0.3}", "max_speed: 0.3, wheels: 4}"), "robot.wheels"),
         (("start: [0.0, 0.0, 0.0]", "start: [2.0, 0.0, 0.0]"), "start"),
         (("goal: [4.0, 0.0]", "goal: [4.0, 0.0"), "YAML syntax error"),
+        (
+            ("sim: {max_time: 40.0}", "sim: {max_time: 40.0}\ncontroller: {rejoin_distance: -1}"),
+            "controller.rejoin_distance",
+        ),
+        (
+            ("sim: {max_time: 40.0}", "sim: {max_time: 40.0}\nplanner: {goal_approach: maybe}"),
+            "planner.goal_approach",
+        ),
     ],
 )
 def test_invalid_input_is_one_line_and_exit_2(

@@ -136,7 +136,13 @@ def build_navigator(
     c_factory = CONTROLLERS.get(c_name, field="controller.name")
     path = global_path if global_path is not None else resolve_global_path(scenario)
     context = build_context(scenario, path, seed)
-    layer = p_factory(_params(scenario.spec.planner, p_name, planner_params), context)
-    tracker = c_factory(_params(scenario.spec.controller, c_name, controller_params), context)
+    try:
+        layer = p_factory(_params(scenario.spec.planner, p_name, planner_params), context)
+        tracker = c_factory(_params(scenario.spec.controller, c_name, controller_params), context)
+    except InputError as exc:  # name the file the bad parameter came from
+        from_file = planner_params is None and controller_params is None
+        if exc.source is not None or scenario.source is None or not from_file:
+            raise
+        raise InputError(exc.reason, source=scenario.source, field=exc.field) from None
     safety = make_safety(scenario.spec.safety, context, layer)
     return Navigator(layer, tracker, path, safety=safety)
