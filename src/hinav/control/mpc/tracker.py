@@ -110,7 +110,6 @@ from hinav.control.mpc.reference import (
 from hinav.control.reference import ProjectionTracker
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
-from hinav.core.path import Path
 from hinav.nav.registry import CONTROLLERS
 from hinav.nav.types import Reference, StackContext, TrackerOutput
 
@@ -185,7 +184,7 @@ class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
 
 
 def rejoin(
-    traj: ReferenceTrajectory, path: Path, s_near: float, lateral: float, distance: float
+    traj: ReferenceTrajectory, s_near: float, lateral: float, distance: float
 ) -> ReferenceTrajectory:
     """Reference states that lead from the robot's lateral offset back onto the path.
 
@@ -199,8 +198,7 @@ def rejoin(
     offset (the planning layer's goal approach covers a robot that stops beside the goal).
 
     Args:
-        traj: The reference on the path.
-        path: The path.
+        traj: The reference on the path (its state headings are the path's tangents).
         s_near: Arc length of the robot's projection [m].
         lateral: Signed lateral offset of the robot, positive left of the path [m].
         distance: Decay length [m]; <= 0 or a non-finite offset returns ``traj``.
@@ -212,8 +210,8 @@ def rejoin(
         return traj
     ds = np.maximum(traj.stations[1:] - s_near, 0.0)
     e = lateral * np.exp(-ds / distance)
-    heading = np.asarray(path.heading_at(traj.stations[1:]), dtype=float)
     states = traj.states.copy()
+    heading = traj.states[:, 2]  # the path's tangent at the stations
     states[:, 0] -= e * np.sin(heading)
     states[:, 1] += e * np.cos(heading)
     states[:, 2] = np.angle(np.exp(1j * (states[:, 2] + np.arctan(-e / distance))))
@@ -401,7 +399,6 @@ class MPCTracker:
         self._d_f = step.d_f
         traj = rejoin(
             self._reference(path, step, s_grid, v_grid),
-            path,
             step.s_near,
             proj.lateral,
             cfg.rejoin_distance,
