@@ -301,7 +301,7 @@ class HierarchicalPlanner:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
-        state = "approach" if self._approaching and self.mode is Mode.AVOIDANCE else str(self.mode)
+        state = "approach" if self._approaching else str(self.mode)  # approaching: avoidance
         info["planner_state"] = "stopped" if self._stopped else state
         info["replans"] = self.replans
         if tr is not None:
@@ -464,6 +464,13 @@ class HierarchicalPlanner:
             self._still_since = obs.time
         return obs.time - self._still_since
 
+    def _at_goal(self, obs: Observation) -> bool:
+        """Within the goal tolerance of the goal (false for a non-finite pose)."""
+        here = np.asarray(obs.pose[:2], dtype=float)
+        return bool(
+            float(np.linalg.norm(self.context.goal_xy - here)) <= self.context.goal_tolerance
+        )
+
     def _approach(
         self, obs: Observation, view: ObstacleView, gp: Projection, tr: dict[str, Any] | None
     ) -> None:
@@ -482,9 +489,7 @@ class HierarchicalPlanner:
             return
         here = np.asarray(obs.pose[:2], dtype=float)
         goal = self.context.goal_xy
-        if not np.all(np.isfinite(here)) or (
-            float(np.linalg.norm(goal - here)) <= self.context.goal_tolerance
-        ):
+        if not np.all(np.isfinite(here)) or self._at_goal(obs):
             return
         try:
             path = Path(np.vstack([here, goal]))
@@ -512,8 +517,7 @@ class HierarchicalPlanner:
             not cfg.backoff
             or self._standing(obs) < cfg.stall_time
             or obs.time - self._backoff_at < BACKOFF_INTERVAL
-            or float(np.linalg.norm(self.context.goal_xy - obs.pose[:2]))
-            <= self.context.goal_tolerance
+            or self._at_goal(obs)
         ):
             return
         ahead = self.global_path.point_at(min(s_global + 1.0, self.global_path.length))
