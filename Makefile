@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hinav-installed
 EXTRAS ?= dev,dask,bag,gym,animate,ros2
 
-.PHONY: setup demo test lint typecheck unit test-slow test-ros2 clean
+.PHONY: setup demo test lint typecheck unit test-slow test-ros2 goldens clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "hinav needs Python >= 3.11")'
@@ -37,6 +37,10 @@ test-slow: $(STAMP)
 # real ROS 2 nodes over DDS in a network namespace (about 35 s)
 test-ros2: $(STAMP)
 	$(BIN)/python -m pytest -q -m ros2 tests/ros2
+
+# regenerate the golden per-cycle logs (tests/goldens/data) after a deliberate behaviour change
+goldens: $(STAMP)
+	$(BIN)/python tests/goldens/goldens.py --write
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
