@@ -101,7 +101,7 @@ def run(
     ] = 5.0,
 ) -> None:
     """Run one episode; write metrics.json, log.npz/log.csv, timing.npz and trajectory.png."""
-    from hinav.io.scenario import load_scenario
+    from hinav.scenario.spec import load_scenario
     from hinav.sim.episode import run_episode
 
     trace = trace or animate
@@ -111,7 +111,7 @@ def run(
         _require("imageio", "animate", "--animate")
     try:
         if nav2_params is not None:
-            from hinav.io.nav2params import load_scenario_with_nav2
+            from hinav.scenario.nav2 import load_scenario_with_nav2
 
             scn, warnings = load_scenario_with_nav2(scenario, nav2_params, planner=planner)
             for w in warnings:
@@ -168,11 +168,11 @@ def run(
         )
     scans = None
     if bag is not None or animate:
-        from hinav.io.bag import replay_scans
+        from hinav.viz.bag import replay_scans
 
         scans, scan_source = replay_scans(scn, result.log.columns, result.seed)
     if bag is not None and scans is not None:
-        from hinav.io.bag import write_bag
+        from hinav.viz.bag import write_bag
 
         summary = write_bag(
             bag,
@@ -238,8 +238,8 @@ def validate(
                 f"{int(g.unknown.sum())} unknown"
             )
         else:
-            from hinav.io.scenario import load_scenario
-            from hinav.nav.stack import build_navigator
+            from hinav.scenario.spec import load_scenario
+            from hinav.scenario.stack import build_navigator
 
             scn = load_scenario(file)
             build_navigator(scn)  # validates planner/controller sections too
@@ -267,9 +267,9 @@ def _validate_nav2(file: FsPath, data: Any) -> None:
     """Print what a nav2 params file maps onto (validated) and what it does not."""
     from hinav.config import validate as validate_model
     from hinav.io.nav2params import map_nav2_params
-    from hinav.io.scenario import RobotSpec
     from hinav.planning.costmap import InflationConfig
     from hinav.planning.dwa import DWAConfig
+    from hinav.scenario.spec import RobotSpec
 
     mapped, unmapped = map_nav2_params(data, source=str(file))
     robot = mapped.get("robot", {})
@@ -313,14 +313,14 @@ def export(
 ) -> None:
     """Write a run's log (+ trace.json) as a ROS 2 bag in MCAP for Foxglove / ros2 bag."""
     _require("rosbags", "bag", "--bag")
-    from hinav.io.bag import (
+    from hinav.scenario.stack import resolve_global_path
+    from hinav.sim.log import EpisodeLog
+    from hinav.viz.bag import (
         SCAN_RECAST,
         local_paths_from_trace,
         replay_scans,
         write_bag,
     )
-    from hinav.nav.stack import resolve_global_path
-    from hinav.sim.log import EpisodeLog
 
     npz = log_dir / "log.npz"
     if not npz.is_file():
@@ -337,11 +337,11 @@ def export(
             raise InputError("the log names no scenario; give --scenario", source=npz)
         nav2 = meta.get("nav2_params") if scenario is None else None
         if nav2 is not None:
-            from hinav.io.nav2params import load_scenario_with_nav2
+            from hinav.scenario.nav2 import load_scenario_with_nav2
 
             scn, _ = load_scenario_with_nav2(ref, nav2, planner=meta.get("planner"))
         else:
-            from hinav.io.scenario import load_scenario
+            from hinav.scenario.spec import load_scenario
 
             scn = load_scenario(ref)
         global_path = resolve_global_path(scn)
@@ -439,9 +439,9 @@ def ros2(
 @app.command("list")
 def list_components() -> None:
     """Name the planners, controllers and built-in scenarios."""
-    from hinav.io.scenario import builtin_scenarios
-    from hinav.nav.registry import CONTROLLERS, PLANNERS
-    from hinav.nav.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER, load_components
+    from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.scenario.spec import builtin_scenarios
+    from hinav.scenario.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER, load_components
 
     load_components()
     for title, reg, default in (
@@ -457,7 +457,7 @@ def list_components() -> None:
     table = Table(title="built-in scenarios (hinav run NAME)", title_justify="left")
     table.add_column("name")
     table.add_column("description")
-    from hinav.io.scenario import DEFAULT_SCENARIO, load_scenario
+    from hinav.scenario.spec import DEFAULT_SCENARIO, load_scenario
 
     for name in builtin_scenarios():
         try:

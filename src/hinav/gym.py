@@ -40,7 +40,7 @@ from gymnasium import spaces
 from hinav._types import FloatArray
 from hinav.core.geometry import wrap_angle
 from hinav.core.observation import Observation
-from hinav.io.scenario import Scenario, load_scenario
+from hinav.scenario.spec import Scenario, load_scenario
 from hinav.sim.simulator import Simulator
 
 if TYPE_CHECKING:
@@ -170,7 +170,7 @@ class HinavEnv(gymnasium.Env[ObsDict, FloatArray]):
 
 def _with_max_time(scn: Scenario, max_time: float) -> Scenario:
     from hinav.config import validate
-    from hinav.io.scenario import ScenarioSpec, build_scenario
+    from hinav.scenario.spec import ScenarioSpec, build_scenario
 
     data = scn.spec.model_dump()
     data["sim"]["max_time"] = max_time

@@ -19,12 +19,11 @@ import numpy as np
 import pytest
 
 from hinav.control.mpc.tracker import MPCTracker, make_adaptive_mpc, make_mpc
-from hinav.control.reference import ProjectionTracker
 from hinav.core.lidar import Scan
 from hinav.core.models import Bicycle, Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
-from hinav.core.path import Path, round_corners
-from hinav.nav.types import Reference, StackContext
+from hinav.core.path import Path, ProjectionTracker, round_corners
+from hinav.interfaces.types import Reference, StackContext
 
 T = 0.1
 SUBSTEPS = 10

@@ -14,8 +14,8 @@ from hinav.core.models import Bicycle, Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.errors import InputError
-from hinav.nav.registry import CONTROLLERS
-from hinav.nav.types import Reference, StackContext
+from hinav.interfaces.registry import CONTROLLERS
+from hinav.interfaces.types import Reference, StackContext
 
 T = 0.1
 LIMITS = RobotLimits(max_speed=0.3, max_yaw_rate=1.0, max_accel=0.5, max_decel=0.5)

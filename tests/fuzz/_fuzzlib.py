@@ -355,7 +355,7 @@ def text_edits(text: str, data: st.DataObject, max_edits: int = 6) -> str:
 
 def short_run(scenario: Any) -> None:
     """Build the stack for a validated scenario and run a few control cycles of it."""
-    from hinav.io.scenario import build_scenario
+    from hinav.scenario.spec import build_scenario
     from hinav.sim.episode import run_episode
 
     spec = scenario.spec
@@ -394,8 +394,8 @@ def scenario_file(text: str, directory: Path, *, run: bool = True) -> str:
     """``hinav validate`` + a short ``hinav run`` of a scenario file's text."""
 
     def body() -> None:
-        from hinav.io.scenario import load_scenario
-        from hinav.nav.stack import build_navigator
+        from hinav.scenario.spec import load_scenario
+        from hinav.scenario.stack import build_navigator
 
         path = directory / "scenario.yaml"
         path.write_text(text, encoding="utf-8")
@@ -447,8 +447,9 @@ def nav2_file(doc: Any, scenario: Path, directory: Path) -> str:
     """``hinav validate NAV2`` and ``load_scenario_with_nav2`` + ``build_navigator``."""
 
     def body() -> None:
-        from hinav.io.nav2params import load_scenario_with_nav2, map_nav2_params
-        from hinav.nav.stack import build_navigator
+        from hinav.io.nav2params import map_nav2_params
+        from hinav.scenario.nav2 import load_scenario_with_nav2
+        from hinav.scenario.stack import build_navigator
 
         path = directory / "nav2.yaml"
         path.write_text(dump(doc), encoding="utf-8")

@@ -46,7 +46,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from hinav.config import validate
-from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.scenario.spec import ScenarioSpec, build_scenario
 
 # ============================================================================ scenario YAML
 

@@ -14,9 +14,9 @@ from typer.testing import CliRunner
 from hinav.cli import app
 from hinav.config import validate
 from hinav.errors import InputError
-from hinav.io.scenario import ScenarioSpec, build_scenario
 from hinav.io.yamlio import parse_yaml
-from hinav.nav.stack import build_navigator
+from hinav.scenario.spec import ScenarioSpec, build_scenario
+from hinav.scenario.stack import build_navigator
 from hinav.sim.episode import run_episode
 
 
@@ -65,7 +65,7 @@ def test_fuzzed_scenario_crashes_are_validation_errors(
     scn_file = tmp_path / "s.yaml"
     scn_file.write_text(dump(doc))
     with pytest.raises(InputError) as info:
-        from hinav.io.scenario import load_scenario
+        from hinav.scenario.spec import load_scenario
 
         scn = load_scenario(scn_file)
         build_navigator(scn)

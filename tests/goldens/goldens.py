@@ -57,7 +57,7 @@ CASES = tuple(Case(s, p, c) for s in SCENARIOS for p, c in STACKS) + EXTRA + SOA
 
 def scenario_of(case: Case) -> Any:
     from hinav.config import validate
-    from hinav.io.scenario import ScenarioSpec, build_scenario, load_scenario
+    from hinav.scenario.spec import ScenarioSpec, build_scenario, load_scenario
 
     if not case.scenario.startswith("soak-"):
         return load_scenario(case.scenario)

@@ -13,11 +13,11 @@ from hinav.errors import InputError
 from hinav.io.nav2params import (
     is_nav2_params,
     load_nav2_params,
-    load_scenario_with_nav2,
     map_nav2_params,
     overlay,
 )
 from hinav.io.yamlio import parse_yaml
+from hinav.scenario.nav2 import load_scenario_with_nav2
 
 # nav2's documented defaults (nav2_bringup's nav2_params.yaml, DWB configuration guide),
 # with a few values changed so that the mapping is visible.
@@ -304,8 +304,8 @@ def test_inflation_plans_the_global_path_on_a_map(tmp_path: Path, nav2_file: Pat
     assert scn.global_path is not None
     pts = scn.global_path.points
     assert np.linalg.norm(pts[0] - [1.0, 2.0]) < 0.1 and np.linalg.norm(pts[-1] - [5.0, 2.0]) < 0.1
-    from hinav.io.scenario import load_scenario
-    from hinav.nav.stack import resolve_global_path
+    from hinav.scenario.spec import load_scenario
+    from hinav.scenario.stack import resolve_global_path
 
     # nav2's cost_scaling_factor 3.0 decays slower than the default 10.0: a wider berth
     default_path = resolve_global_path(load_scenario(scenario)).points

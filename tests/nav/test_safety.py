@@ -17,7 +17,7 @@ from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.errors import InputError
-from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext, TrackerOutput
 from hinav.nav.navigator import Navigator
 from hinav.nav.safety import (
     FaultKind,
@@ -28,9 +28,9 @@ from hinav.nav.safety import (
     heading_rollouts,
     stopping_rollouts,
 )
-from hinav.nav.stack import build_navigator
-from hinav.nav.types import Mode, PlanOutput, Reference, StackContext, TrackerOutput
 from hinav.planning.tracking import MovingObstacleTracker, Track
+from hinav.scenario.spec import ScenarioSpec, build_scenario
+from hinav.scenario.stack import build_navigator
 from hinav.sim.episode import run_episode
 from hinav.sim.simulator import Simulator
 
@@ -520,8 +520,8 @@ def test_turns_in_place_where_driving_would_get_closer() -> None:
     from hinav.core.models import Footprint, Robot, Unicycle
     from hinav.core.observation import Observation
     from hinav.core.path import Path
+    from hinav.interfaces.types import StackContext
     from hinav.nav.safety import SafetyAction, SafetyConfig, SafetyLayer
-    from hinav.nav.types import StackContext
 
     robot = Robot(model=Unicycle(), footprint=Footprint.circle(0.15))
     ctx = StackContext(

@@ -9,9 +9,9 @@ from hinav.core.lidar import Scan
 from hinav.core.models import Footprint, Robot, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
-from hinav.nav.registry import PLANNERS
-from hinav.nav.stack import load_components
-from hinav.nav.types import Mode, StackContext
+from hinav.interfaces.registry import PLANNERS
+from hinav.interfaces.types import Mode, StackContext
+from hinav.scenario.stack import load_components
 
 load_components()
 PATH = Path(np.array([[0.0, 0.0], [20.0, 0.0]])).resample(0.05)

@@ -13,8 +13,8 @@ from hinav.core.lidar import Scan
 from hinav.core.models import Footprint, Robot, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.types import StackContext
 from hinav.nav.safety import SafetyAction, SafetyConfig, SafetyLayer, stopping_rollouts
-from hinav.nav.types import StackContext
 
 FOOTPRINTS = st.sampled_from(
     [Footprint.circle(0.15), Footprint.rectangle(0.5, 0.3), Footprint.circle(0.3)]

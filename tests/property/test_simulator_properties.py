@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hinav.config import validate
-from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.scenario.spec import ScenarioSpec, build_scenario
 from hinav.sim.simulator import Simulator, Status
 
 COMMANDS = st.lists(

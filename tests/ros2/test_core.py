@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from hinav.errors import InputError
-from hinav.io.scenario import load_scenario
 from hinav.ros2.config import Ros2NodeConfig, load_node_config
 from hinav.ros2.core import (
     NavigatorCore,
@@ -21,6 +20,7 @@ from hinav.ros2.core import (
     quaternion_from_yaw,
     yaw_from_quaternion,
 )
+from hinav.scenario.spec import load_scenario
 
 HERE = Path(__file__).parent
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hinav.io.scenario import ScenarioSpec, build_scenario, load_scenario
+from hinav.scenario.spec import ScenarioSpec, build_scenario, load_scenario
 from hinav.sim.episode import run_episode
 from hinav.sim.log import EpisodeLog
 from hinav.sim.metrics import METRIC_KEYS

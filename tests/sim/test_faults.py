@@ -10,9 +10,10 @@ import pytest
 from hinav.config import validate
 from hinav.core.geometry import to_body
 from hinav.errors import InputError
-from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.scenario.faults import FaultsConfig
+from hinav.scenario.spec import ScenarioSpec, build_scenario
 from hinav.sim.episode import run_episode
-from hinav.sim.faults import FaultInjector, FaultsConfig
+from hinav.sim.faults import FaultInjector
 from hinav.sim.simulator import FAULT_STATUSES, Simulator, Status
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hinav.errors import NumericalError
-from hinav.io.scenario import ScenarioSpec, build_scenario
+from hinav.scenario.spec import ScenarioSpec, build_scenario
 from hinav.sim.simulator import STRUCK_AT_REST, Simulator, Status
 
 

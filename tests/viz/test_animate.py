@@ -12,8 +12,7 @@ pytest.importorskip("imageio")
 from typer.testing import CliRunner
 
 from hinav.cli import app
-from hinav.io.bag import replay_scans
-from hinav.io.scenario import load_scenario
+from hinav.scenario.spec import load_scenario
 from hinav.sim.episode import run_episode
 from hinav.viz.animate import (
     FrameState,
@@ -22,6 +21,7 @@ from hinav.viz.animate import (
     frame_rows,
     frame_states,
 )
+from hinav.viz.bag import replay_scans
 
 SMALL = Path(__file__).parents[1] / "ros2" / "small.yaml"
 

@@ -74,7 +74,7 @@ def _common_logs(
 
 def _world(log: StoredLog) -> Any:
     from hinav.config import validate
-    from hinav.io.scenario import ScenarioSpec, build_scenario
+    from hinav.scenario.spec import ScenarioSpec, build_scenario
 
     spec = validate(ScenarioSpec, log.scenario, source="stored scenario")
     return build_scenario(spec)

@@ -55,7 +55,7 @@ scenes are not available: their pedestrians move only as Gazebo plugins). The 10
 static scenes use the map as the true world *and* the prior; the partially-unknown scenes
 use the full map as the world (``world.map``) and the partial one as the planner's prior
 (``world.prior_map``); unknown cells of the true map are obstacles. No global path is
-given: it is planned by A* on the prior (:func:`~hinav.nav.stack.resolve_global_path`).
+given: it is planned by A* on the prior (:func:`~hinav.scenario.stack.resolve_global_path`).
 Robot: the paper's robot (:data:`PAPER_ROBOT`: a 0.15 m disc, 0.3 m/s, margin 0.1 m, the
 project's 5 m lidar). MRPB's own robot (:data:`PIONEER`: ``robot_radius: 0.25`` in its
 ``costmap_common_params.yaml``; ``max_vel_x 0.55, max_rot_vel 1.0, acc_lim_x 2.5,
@@ -91,7 +91,7 @@ from hinav.errors import InputError
 from hinav.io import barn, mrpb
 
 if TYPE_CHECKING:
-    from hinav.io.scenario import Scenario
+    from hinav.scenario.spec import Scenario
     from hinav.sim.episode import EpisodeResult
 
 _ROUND: Final = 4  # decimals [m] of generated coordinates

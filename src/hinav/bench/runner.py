@@ -299,8 +299,8 @@ class SweepResult:
 
 def missing_component(method: Method) -> str | None:
     """Why ``method`` cannot run here (an unregistered planner or controller), or ``None``."""
-    from hinav.nav.registry import CONTROLLERS, PLANNERS
-    from hinav.nav.stack import load_components
+    from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.scenario.stack import load_components
 
     load_components()
     for reg, name in ((PLANNERS, method.planner), (CONTROLLERS, method.controller)):

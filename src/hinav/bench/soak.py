@@ -54,10 +54,10 @@ from hinav.bench.suites import (
     world_rng,
 )
 from hinav.errors import InputError
-from hinav.nav.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER
+from hinav.scenario.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER
 
 if TYPE_CHECKING:
-    from hinav.io.scenario import Scenario
+    from hinav.scenario.spec import Scenario
     from hinav.sim.episode import EpisodeResult
 
 _ROUND = 4  # decimals of the drawn fault parameters (exactly reproducible through JSON)

@@ -5,7 +5,7 @@ controller and their parameters), the number of trials it runs by default, the m
 is about, and a *seeded world generator*: ``suite.scenario(trial, seed)`` builds the same
 world for the same ``(trial, seed)`` in any process, and every method of a trial is run on
 that same world (common random numbers). Generators build a scenario *spec* (the dict a
-scenario YAML holds) and validate it with :class:`~hinav.io.scenario.ScenarioSpec`, so a
+scenario YAML holds) and validate it with :class:`~hinav.scenario.spec.ScenarioSpec`, so a
 generated world obeys exactly the rules of a hand-written one; coordinates are rounded to
 0.1 mm so that the spec is exactly reproducible from its JSON.
 
@@ -60,8 +60,8 @@ from hinav import __version__ as HINAV_VERSION
 from hinav._types import FloatArray
 from hinav.config import validate
 from hinav.core.path import Path, round_corners
-from hinav.io.scenario import Scenario, ScenarioSpec, build_scenario
 from hinav.registry import Registry
+from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario
 
 if TYPE_CHECKING:
     from hinav.sim.episode import EpisodeResult
@@ -226,7 +226,7 @@ def _base_spec(
 
 
 def global_path_of(points: FloatArray, corner_radius: float) -> Path:
-    """The global path exactly as :func:`~hinav.io.scenario.build_scenario` builds it."""
+    """The global path exactly as :func:`~hinav.scenario.spec.build_scenario` builds it."""
     pts = np.asarray(points, dtype=float)
     if corner_radius > 0:
         pts = round_corners(pts, corner_radius)

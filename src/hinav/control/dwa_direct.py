@@ -14,10 +14,10 @@ import numpy as np
 from pydantic import Field
 
 from hinav.config import Config, PosFloat, validate
-from hinav.control.reference import ProjectionTracker
 from hinav.core.observation import Observation
-from hinav.nav.registry import CONTROLLERS
-from hinav.nav.types import Reference, StackContext, TrackerOutput
+from hinav.core.path import ProjectionTracker
+from hinav.interfaces.registry import CONTROLLERS
+from hinav.interfaces.types import Reference, StackContext, TrackerOutput
 from hinav.planning.dwa import DWAConfig, DWAPlanner
 from hinav.planning.perception import ObstacleView
 

@@ -23,12 +23,13 @@ import numpy as np
 from pydantic import Field
 
 from hinav.config import Config, Float, NonNegFloat, PosFloat, validate
-from hinav.control.reference import ProjectionTracker, curvature_speed_limit, stopping_speed
+from hinav.control.reference import curvature_speed_limit, stopping_speed
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
-from hinav.nav.registry import CONTROLLERS
-from hinav.nav.types import Reference, StackContext, TrackerOutput
+from hinav.core.path import ProjectionTracker
+from hinav.interfaces.registry import CONTROLLERS
+from hinav.interfaces.types import Reference, StackContext, TrackerOutput
 
 
 class PIDConfig(Config):

@@ -317,3 +317,47 @@ def round_corners(points: FloatArray, radius: float, spacing: float = 0.05) -> F
         out.extend(center + r * np.stack([np.cos(angles), np.sin(angles)], axis=1))
     out.append(pts[-1])
     return np.asarray(np.vstack(out))
+
+
+@dataclass
+class ProjectionTracker:
+    """Keeps the robot's projection on a path continuous from cycle to cycle.
+
+    The nearest point is searched in a window around the previous arc length, so a path
+    that comes back near itself does not make the projection jump ahead or back.
+
+    Attributes:
+        back: How far behind the previous projection to search [m].
+        ahead: How far ahead of it to search [m].
+    """
+
+    back: float = 0.5
+    ahead: float = 2.0
+    _version: int = -1
+    _s: float | None = None
+
+    def reset(self) -> None:
+        self._version = -1
+        self._s = None
+
+    def project(
+        self, path: Path, position: FloatArray, version: int, s_hint: float | None = None
+    ) -> Projection:
+        if version != self._version or self._s is None:
+            self._version = version
+            proj = (
+                path.project(position)
+                if s_hint is None
+                else path.project(position, s_hint - self.back, s_hint + self.ahead)
+            )
+            if s_hint is None:
+                # near a self-crossing prefer the earliest match close to the start
+                first = path.project(position, 0.0, min(path.length, 2.0 * self.ahead))
+                if first.distance <= proj.distance + 1e-6:
+                    proj = first
+        else:
+            proj = path.project(position, self._s - self.back, self._s + self.ahead)
+            if proj.distance > 2.0 * self.ahead:  # lost it: search the whole path
+                proj = path.project(position)
+        self._s = proj.s
+        return proj

@@ -31,20 +31,19 @@ not zero, a positive ``min_vel_x``, deadbands, ROS plumbing (frames, topics, fre
 the local costmap's inflation (hinav's local planner uses exact clearances to the scan
 points, not an inflated local costmap) and every other node of the file.
 
-:func:`load_scenario_with_nav2` overlays the mapped values on a scenario file before it is
-validated, so a mapped value out of hinav's range is a one-line error naming its path.
+:func:`hinav.scenario.nav2.load_scenario_with_nav2` overlays the mapped values on a scenario
+file before it is validated, so a mapped value out of hinav's range is a one-line error
+naming its path.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path as FsPath
 from typing import Any
 
 from hinav.errors import InputError
-from hinav.io.scenario import Scenario, ScenarioSpec, build_scenario, resolve_scenario
 from hinav.io.yamlio import parse_yaml, read_yaml
 
 ROS_PARAMS = "ros__parameters"
@@ -525,58 +524,9 @@ def overlay(
     return data, warnings
 
 
-def load_scenario_with_nav2(
-    scenario: str | FsPath | None, nav2_file: str | FsPath, *, planner: str | None = None
-) -> tuple[Scenario, list[str]]:
-    """Load a scenario with a nav2 params file overlaid.
-
-    When the scenario plans its global path on a map and the file sets the global
-    costmap's inflation, the path is planned on that costmap.
-
-    Returns:
-        ``(scenario, warnings)``: the warnings are the unmapped keys (``key.path: why``)
-        followed by the overlay's adjustments.
-
-    Raises:
-        InputError: A bad file or a mapped value hinav refuses (naming its path).
-    """
-    from hinav.config import validate
-
-    mapped, unmapped = load_nav2_params(nav2_file)
-    path = resolve_scenario(scenario)
-    raw = read_yaml(path)
-    if not isinstance(raw, dict):
-        raise InputError("a scenario file must be a YAML mapping", source=path)
-    data, adjust = overlay(raw, mapped, planner=planner)
-    src = f"{path} + {nav2_file}"
-    spec = validate(ScenarioSpec, data, source=src)
-    scn = build_scenario(spec, source=path)
-    costmap = mapped.get("costmap")
-    if costmap:
-        if scn.global_path is None:
-            scn = _plan_with_inflation(scn, costmap, src)
-        else:
-            adjust.append(
-                "costmap: the scenario gives its global path, so no costmap is planned on"
-            )
-    return scn, [*unmapped, *adjust]
-
-
-def _plan_with_inflation(scn: Scenario, costmap: dict[str, Any], src: str) -> Scenario:
-    from hinav.config import validate
-    from hinav.nav.stack import plan_scenario_path
-    from hinav.planning.costmap import InflationConfig
-
-    inflation = validate(InflationConfig, costmap, source=src, prefix="costmap")
-    if scn.prior_grid is None and scn.world.grid is None:  # pragma: no cover
-        return scn  # build_scenario gives a straight path then
-    return dataclasses.replace(scn, global_path=plan_scenario_path(scn, inflation, src))
-
-
 __all__ = [
     "is_nav2_params",
     "load_nav2_params",
-    "load_scenario_with_nav2",
     "map_nav2_params",
     "overlay",
 ]

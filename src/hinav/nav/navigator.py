@@ -25,8 +25,15 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.types import (
+    Mode,
+    PlanningLayer,
+    PlanOutput,
+    Reference,
+    Tracker,
+    TrackerOutput,
+)
 from hinav.nav.safety import Fault, SafetyLayer
-from hinav.nav.types import Mode, PlanningLayer, PlanOutput, Reference, Tracker, TrackerOutput
 
 
 @dataclass

@@ -9,8 +9,8 @@ from pydantic import Field
 from hinav.config import Config, PosFloat, validate
 from hinav.core.observation import Observation
 from hinav.core.path import Path
-from hinav.nav.registry import PLANNERS
-from hinav.nav.types import Mode, PlanOutput, Reference, StackContext
+from hinav.interfaces.registry import PLANNERS
+from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 
 
 class GlobalOnlyConfig(Config):

@@ -90,7 +90,7 @@ from hinav.core.collision import points_clearance
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
-from hinav.nav.types import StackContext
+from hinav.interfaces.types import StackContext
 from hinav.planning.tracking import MovingObstacleTracker, TrackingConfig
 
 

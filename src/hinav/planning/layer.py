@@ -43,12 +43,11 @@ from pydantic import Field
 
 from hinav._types import FloatArray
 from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt, validate
-from hinav.control.reference import ProjectionTracker
 from hinav.core.geometry import wrap_angle
 from hinav.core.observation import Observation
-from hinav.core.path import Path, Projection
-from hinav.nav.registry import PLANNERS
-from hinav.nav.types import Mode, PlanOutput, Reference, StackContext
+from hinav.core.path import Path, Projection, ProjectionTracker
+from hinav.interfaces.registry import PLANNERS
+from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 from hinav.planning.dwa import DWAConfig, DWAPlanner, LocalPathResult
 from hinav.planning.perception import ObstacleView
 from hinav.planning.risk import (

@@ -23,10 +23,10 @@ from hinav.core.lidar import Scan
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.errors import HinavError, InputError
-from hinav.io.scenario import Scenario, ScenarioSpec, build_scenario, load_scenario
 from hinav.nav.navigator import Navigator
-from hinav.nav.stack import build_navigator, resolve_global_path
 from hinav.ros2.config import Ros2NodeConfig
+from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario, load_scenario
+from hinav.scenario.stack import build_navigator, resolve_global_path
 
 
 def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:

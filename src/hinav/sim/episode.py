@@ -17,13 +17,12 @@ from typing import Any
 import numpy as np
 
 from hinav._types import FloatArray
-from hinav.control.reference import ProjectionTracker
-from hinav.core.path import Path
+from hinav.core.path import Path, ProjectionTracker
 from hinav.errors import InputError
-from hinav.io.scenario import Scenario
+from hinav.interfaces.types import Mode
 from hinav.nav.navigator import CycleResult, Navigator
-from hinav.nav.stack import build_navigator, chosen_names, resolve_global_path
-from hinav.nav.types import Mode
+from hinav.scenario.spec import Scenario
+from hinav.scenario.stack import build_navigator, chosen_names, resolve_global_path
 from hinav.sim.log import EpisodeLog, LogRecorder
 from hinav.sim.metrics import episode_metrics
 from hinav.sim.simulator import Simulator, Status

@@ -34,7 +34,7 @@ from hinav.core.lidar import Lidar, Scan
 from hinav.core.observation import Observation
 from hinav.core.world import Snapshot
 from hinav.errors import NumericalError
-from hinav.io.scenario import Scenario
+from hinav.scenario.spec import Scenario
 from hinav.sim.faults import FaultInjector
 
 

@@ -30,7 +30,7 @@ from matplotlib.patches import Circle, Polygon
 from hinav._types import FloatArray
 from hinav.core.lidar import Scan
 from hinav.core.path import Path
-from hinav.io.scenario import Scenario
+from hinav.scenario.spec import Scenario
 
 _PX = 16  # frame sizes are multiples of this [px] (H.264 macro blocks)
 

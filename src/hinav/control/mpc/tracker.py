@@ -107,11 +107,11 @@ from hinav.control.mpc.reference import (
     speed_profile,
     speed_stations,
 )
-from hinav.control.reference import ProjectionTracker
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
-from hinav.nav.registry import CONTROLLERS
-from hinav.nav.types import Reference, StackContext, TrackerOutput
+from hinav.core.path import ProjectionTracker
+from hinav.interfaces.registry import CONTROLLERS
+from hinav.interfaces.types import Reference, StackContext, TrackerOutput
 
 MAX_HORIZON = 50
 """[steps] Longest horizon: one solver is built per horizon, and beyond this the builds

@@ -21,7 +21,7 @@ mcap_reader = pytest.importorskip("mcap.reader")
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from hinav.cli import app  # noqa: E402
-from hinav.io.scenario import load_scenario  # noqa: E402
+from hinav.scenario.spec import load_scenario  # noqa: E402
 from hinav.sim.log import EpisodeLog  # noqa: E402
 from hinav.sim.simulator import Simulator  # noqa: E402
 

@@ -16,11 +16,11 @@ import numpy as np
 
 from hinav.core.path import Path
 from hinav.errors import InputError, PlanningError
-from hinav.io.scenario import ComponentSpec, Scenario
+from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+from hinav.interfaces.types import StackContext
 from hinav.nav.navigator import Navigator
-from hinav.nav.registry import CONTROLLERS, PLANNERS
 from hinav.nav.safety import make_safety
-from hinav.nav.types import StackContext
+from hinav.scenario.spec import ComponentSpec, Scenario
 
 if TYPE_CHECKING:
     from hinav.planning.costmap import InflationConfig

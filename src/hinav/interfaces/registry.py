@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from hinav.nav.types import PlanningLayer, StackContext, Tracker
+from hinav.interfaces.types import PlanningLayer, StackContext, Tracker
 from hinav.registry import Registry
 
 PlannerFactory = Callable[[dict[str, Any], StackContext], PlanningLayer]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hinav.errors import InputError
-from hinav.io.scenario import builtin_scenarios, load_scenario
+from hinav.scenario.spec import builtin_scenarios, load_scenario
 
 GOOD = """
 name: t

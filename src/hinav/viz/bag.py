@@ -52,7 +52,7 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.lidar import Lidar, Scan
 from hinav.core.path import Path
-from hinav.io.scenario import Scenario
+from hinav.scenario.spec import Scenario
 
 MAP_FRAME = "map"
 ODOM_FRAME = "odom"

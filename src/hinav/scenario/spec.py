@@ -59,7 +59,7 @@ from hinav.core.world import (
 from hinav.errors import InputError
 from hinav.io.yamlio import read_yaml
 from hinav.nav.safety import SafetyConfig
-from hinav.sim.faults import FaultsConfig
+from hinav.scenario.faults import FaultsConfig
 
 MAX_COORDINATE = 1e6
 """[m] Largest |coordinate| and length in a scenario (larger ones overflow the geometry)."""
