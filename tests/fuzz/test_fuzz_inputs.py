@@ -143,9 +143,9 @@ def _numeric_fields() -> list[tuple[str, str, tuple[str, ...]]]:
     from hinav.control.dwa_direct import DWADirectConfig
     from hinav.control.mpc.tracker import AdaptiveMPCConfig, StandardMPCConfig
     from hinav.control.pid import PIDConfig
+    from hinav.planning.config import PlannerConfig
     from hinav.planning.critics.base import CriticParams
     from hinav.planning.dwa import DWAConfig, GeneratorConfig
-    from hinav.planning.layer import PlannerConfig
     from hinav.planning.subgoal import AdaptiveSubgoalConfig, FixedSubgoalConfig
     from hinav.planning.tracking import TrackingConfig
 

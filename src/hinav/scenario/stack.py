@@ -31,7 +31,7 @@ DEFAULT_CONTROLLER = "adaptive-mpc"
 # Modules whose import registers planners and controllers.
 _COMPONENT_MODULES = (
     "hinav.nav.passthrough",
-    "hinav.planning.layer",
+    "hinav.planning.planners",
     "hinav.control.pid",
     "hinav.control.dwa_direct",
     "hinav.control.mpc.tracker",

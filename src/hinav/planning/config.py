@@ -1,0 +1,97 @@
+"""The planning layer's parameters (``planner:`` in a scenario)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt
+from hinav.planning.tracking import TrackingConfig
+
+
+class PlannerConfig(Config):
+    """Parameters of the planning layer (``planner:`` in a scenario)."""
+
+    subgoal: Literal["fixed", "adaptive"] | None = Field(
+        None, description="Sub-goal rule; default: fixed for dwa, adaptive for improved-dwa."
+    )
+    subgoal_params: dict[str, Any] = Field(
+        default_factory=dict, description="Parameters of the sub-goal rule."
+    )
+    dwa: dict[str, Any] = Field(default_factory=dict, description="DWA parameters (DWAConfig).")
+    speed: PosFloat | None = Field(None, description="Cruise speed [m/s]; default max_speed.")
+    lookahead: PosFloat = Field(3.0, description="Arc length of global path checked ahead [m].")
+    exit_margin: NonNegFloat = Field(
+        0.05, description="Extra clearance needed to call the way clear again [m] (hysteresis)."
+    )
+    exit_lateral: PosFloat = Field(0.05, description="Back on the global path within this [m].")
+    exit_heading: PosFloat = Field(0.5, description="... and this heading error [rad].")
+    min_avoid_time: NonNegFloat = Field(1.0, description="Least time in avoidance mode [s].")
+    replan_deviation: PosFloat = Field(
+        0.35, description="Replan when this far off the local path [m]."
+    )
+    replan_period: PosFloat = Field(
+        1.0, description="Replan at most this often when obstacles near the path move [s]."
+    )
+    moved_distance: PosFloat = Field(
+        0.1,
+        description="Replan when the local path's clearance dropped by this since planning [m].",
+    )
+    end_slack: PosFloat = Field(0.4, description="Local path nearly used up: this much left [m].")
+    join_length: NonNegFloat = Field(
+        0.6,
+        le=100.0,
+        description="Global path appended after the sub-goal for a smooth hand-over [m].",
+    )
+    max_attempts: PosInt = Field(3, description="Sub-goal candidates tried per replan [-].")
+    retry_period: PosFloat = Field(0.5, description="Wait after a failed replan [s].")
+    stall_time: PosFloat = Field(
+        2.0,
+        description="Replan when the robot has stood still this long in avoidance; give up "
+        "a goal approach, or back off in nominal mode from inside the margin, after this "
+        "long without progress [s].",
+    )
+    min_replan_interval: NonNegFloat = Field(
+        0.3, description="Least time between two replans (except after a failure) [s]."
+    )
+    backoff: Bool = Field(
+        True,
+        description="When no local path can be generated from inside the safety margin "
+        "(three failed replans in a row, the robot at rest), or the robot has stood "
+        "stall_time inside it in nominal mode, back off: a short straight path away from "
+        "the obstacle (as nav2's backup recovery), at most every 5 s [-].",
+    )
+    accept_partial: Bool = Field(
+        True, description="Use a local path that did not reach the sub-goal if it makes progress."
+    )
+    partial_detour: PosFloat = Field(
+        2.0,
+        description="A partial local path is kept only if its length is at most this "
+        "multiple of the progress it makes (plus 0.5 m): no loops [-].",
+    )
+    via_points: Bool = Field(
+        True,
+        description="Try a detour through a free point beside the blocked stretch when no "
+        "direct local path reaches a sub-goal (beyond the paper; false: the paper's DWA).",
+    )
+    via_offsets: PosFloat = Field(
+        1.5,
+        le=100.0,
+        description="Largest lateral offset from the global path for a via point [m].",
+    )
+    goal_approach: Bool = Field(
+        True,
+        description="Within approach_distance of the global path's end and farther than the "
+        "goal tolerance from the goal (off to the side after an avoidance, or past it), "
+        "follow a straight local path to the goal when it is clear (beyond the paper) [-].",
+    )
+    approach_distance: PosFloat = Field(
+        0.5, description="Path left at which the goal approach is considered [m]."
+    )
+    track_moving: Bool = Field(
+        True,
+        description="Track moving clusters in the scan and avoid where they are going "
+        "(beyond the paper; false: every scan point is treated as static).",
+    )
+    tracking: TrackingConfig = Field(default_factory=TrackingConfig)
