@@ -10,8 +10,9 @@ import yaml
 
 from hinav.core.world import OccupancyGrid
 from hinav.errors import InputError
-from hinav.io import mapio
-from hinav.io.mapio import load_map, read_pgm, save_map
+from hinav.io import images
+from hinav.io.images import read_pgm
+from hinav.io.mapio import load_map, save_map
 
 DATA = Path("/work/shared/data")
 BASE_YAML = "resolution: 0.5\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
@@ -454,7 +455,7 @@ def test_unsupported_image_format(tmp_path: Path) -> None:
 
 
 def test_non_pgm_without_pillow(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(mapio, "_import_pillow", lambda: None)
+    monkeypatch.setattr(images, "_import_pillow", lambda: None)
     yaml_path = write_map(tmp_path, b"\x89PNG\r\n\x1a\n....", image="map.png")
     with pytest.raises(InputError) as exc:
         load_map(yaml_path)
