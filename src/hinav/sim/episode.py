@@ -36,7 +36,7 @@ class EpisodeResult:
     """Everything one episode produced.
 
     Attributes:
-        status: Final status string.
+        status: How the episode ended (a :class:`~hinav.sim.simulator.Status`, a ``str``).
         metrics: The metrics dict (``metrics.json``).
         log: The per-cycle log.
         global_path: The global path that was followed.
@@ -45,7 +45,7 @@ class EpisodeResult:
         planner, controller: Names of the components.
     """
 
-    status: str
+    status: Status
     metrics: dict[str, Any]
     log: EpisodeLog
     global_path: Path
@@ -58,7 +58,7 @@ class EpisodeResult:
 
     @property
     def success(self) -> bool:
-        return self.status == "succeeded"
+        return self.status is Status.SUCCEEDED
 
 
 def run_episode(
@@ -151,7 +151,7 @@ def run_episode(
         ):  # stopped safely on a detected fault: the episode ends with its status
             sim.end_episode(Status(str(fault.kind)), fault.reason)
             break
-    status = str(sim.status)
+    status = sim.status
     meta = {
         "scenario": scenario.name,
         "planner": p_name,
