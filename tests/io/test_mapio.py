@@ -11,7 +11,7 @@ import yaml
 from hinav.core.world import OccupancyGrid
 from hinav.errors import InputError
 from hinav.io import images
-from hinav.io.images import read_pgm
+from hinav.io.images import MAX_MAP_CELLS, read_pgm
 from hinav.io.mapio import load_map, save_map
 
 DATA = Path("/work/shared/data")
@@ -652,3 +652,46 @@ def test_barn_map_matches_grid_and_cylinders() -> None:
     cylinders = np.load(barn / "cylinders/cylinders_0.npy")
     assert grid.is_occupied(cylinders).all()
     assert int(grid.occupied.sum()) == len(cylinders)  # one pixel per cylinder site
+
+
+# --- bounded inputs ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("base", "field", "unit"),
+    [
+        ("resolution: 1.0e-300\norigin: [0, 0, 0]\n", "resolution", "[m/cell]"),
+        ("resolution: 1.0e+9\norigin: [0, 0, 0]\n", "resolution", "[m/cell]"),
+        ("resolution: 0.05\norigin: [1.0e+300, 0, 0]\n", "origin", "[m]"),
+    ],
+)
+def test_absurd_values_are_refused_with_their_unit(
+    tmp_path: Path, base: str, field: str, unit: str
+) -> None:
+    with pytest.raises(InputError) as err:
+        load_map(write_map(tmp_path, [[0, 255]], base=base))
+    assert err.value.field == field
+    assert unit in err.value.reason
+
+
+def test_a_huge_image_is_refused_before_its_samples_are_read(tmp_path: Path) -> None:
+    # a header announcing 20000 x 20000 cells and almost no samples: the size decides
+    header = b"P5\n20000 20000\n255\n" + bytes(100)
+    with pytest.raises(InputError) as err:
+        load_map(write_map(tmp_path, header))
+    assert err.value.field == "image"
+    assert "400000000 cells" in str(err.value) and str(MAX_MAP_CELLS) in str(err.value)
+
+
+def test_duplicate_keys_are_refused(tmp_path: Path) -> None:
+    yaml_path = write_map(tmp_path, [[0, 255]], "resolution: 0.25\n")
+    with pytest.raises(InputError, match="duplicate key 'resolution'"):
+        load_map(yaml_path)
+
+
+def test_a_text_file_as_the_map_yaml_is_quoted_short(tmp_path: Path) -> None:
+    text = "word " * 5000  # parses as one long YAML string
+    (tmp_path / "long.yaml").write_text(text)
+    with pytest.raises(InputError) as err:
+        load_map(tmp_path / "long.yaml")
+    assert len(str(err.value)) < 200 and "\n" not in str(err.value)

@@ -18,6 +18,11 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.errors import InputError
 
+MAX_MAP_CELLS: Final = 25_000_000
+"""Largest map image hinav loads [cells] (5000 x 5000; about 200 MB per float64 layer).
+Larger images are refused before their samples are read, so memory stays bounded."""
+_MAX_PGM_BYTES: Final = 8 * MAX_MAP_CELLS + 65536  # an ASCII P2 of MAX_MAP_CELLS samples
+
 _PGM_WHITESPACE: Final = frozenset(b" \t\n\v\f\r")
 _PGM_DIGITS: Final = frozenset(b"0123456789")
 
@@ -74,6 +79,7 @@ def _parse_pgm(raw: bytes, path: Path) -> tuple[np.ndarray, int]:
     width, height, maxval = header
     if width < 1 or height < 1:
         raise _pgm_error(path, f"the image size is {width} x {height}")
+    _check_cells(width, height, path)
     if not 1 <= maxval <= 65535:
         raise _pgm_error(path, f"maxval is {maxval}, not in 1..65535")
     # Exactly one whitespace character separates maxval from the samples.
@@ -131,6 +137,14 @@ def read_pgm(path: str | Path) -> tuple[np.ndarray, int]:
     """
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > _MAX_PGM_BYTES:
+            raise InputError(
+                f"the image file is {size} bytes, larger than any map of at most "
+                f"{MAX_MAP_CELLS} cells",
+                source=path,
+                field="image",
+            )
         raw = path.read_bytes()
     except OSError as exc:
         raise InputError(
@@ -157,6 +171,8 @@ def _read_with_pillow(path: Path) -> _Raster:
         )
     try:
         with pil.open(path) as img:
+            width, height = img.size
+            _check_cells(width, height, path)
             img.load()
             mode = str(img.mode)
             if mode in ("I;16", "I;16B", "I;16L", "I"):
@@ -181,6 +197,17 @@ def _read_with_pillow(path: Path) -> _Raster:
     color = np.asarray(pixels[..., :3].sum(axis=-1) / 3.0, dtype=np.float64)
     alpha = np.asarray(pixels[..., 3], dtype=np.float64) if has_alpha else None
     return _Raster(color=color, alpha=alpha, maxval=255)
+
+
+def _check_cells(width: int, height: int, path: Path) -> None:
+    """Refuse an image of more than :data:`MAX_MAP_CELLS` cells, before decoding it."""
+    if width * height > MAX_MAP_CELLS:
+        raise InputError(
+            f"the image is {width} x {height} = {width * height} cells, more than hinav's "
+            f"limit of {MAX_MAP_CELLS} cells",
+            source=path,
+            field="image",
+        )
 
 
 def _read_image(path: Path) -> _Raster:

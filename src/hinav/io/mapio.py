@@ -52,6 +52,7 @@ import yaml
 from hinav.core.world import OccupancyGrid
 from hinav.errors import InputError
 from hinav.io.images import _Raster, _read_image, _write_pgm
+from hinav.io.yamlio import excerpt, load_yaml
 
 MapMode = Literal["trinary", "scale", "raw"]
 
@@ -75,6 +76,12 @@ _NAV2_REQUIRED: Final = (
     ("occupied_thresh", DEFAULT_OCCUPIED_THRESH),
     ("free_thresh", DEFAULT_FREE_THRESH),
 )
+MIN_RESOLUTION: Final = 1e-4
+"""[m/cell] Finest map resolution accepted (0.1 mm)."""
+MAX_RESOLUTION: Final = 100.0
+"""[m/cell] Coarsest map resolution accepted."""
+MAX_ORIGIN: Final = 1e6
+"""[m] Largest |x|, |y| of a map's origin."""
 _UNKNOWN_OCC: Final = 1.0 - PIXEL_UNKNOWN / 255.0
 
 
@@ -111,7 +118,7 @@ class MapFile:
 
 
 def _describe(value: object) -> str:
-    return f"{type(value).__name__} {value!r}"
+    return f"{type(value).__name__} {excerpt(value)}"
 
 
 def _number(value: object, *, source: Path, field: str) -> float:
@@ -166,6 +173,12 @@ def _origin(doc: Mapping[str, Any], source: Path) -> tuple[float, float, float]:
             field="origin",
         )
     x, y, yaw = (_number(v, source=source, field="origin") for v in value)
+    if max(abs(x), abs(y)) > MAX_ORIGIN:
+        raise InputError(
+            f"x and y must be within +-{MAX_ORIGIN:g} [m], got [{x!r}, {y!r}]",
+            source=source,
+            field="origin",
+        )
     return x, y, yaw
 
 
@@ -179,7 +192,7 @@ def _read_yaml(yaml_path: Path) -> dict[str, Any]:
     except UnicodeDecodeError:
         raise InputError("the map YAML is not UTF-8 text", source=yaml_path) from None
     try:
-        doc = yaml.safe_load(text)
+        doc = load_yaml(text)
     except yaml.YAMLError as exc:
         reason = " ".join(str(exc).split())
         raise InputError(f"invalid YAML: {reason}", source=yaml_path) from None
@@ -281,10 +294,11 @@ def load_map(yaml_path: str | Path, *, warn: Callable[[str], None] | None = None
     """Load a map_server map (YAML + image) as nav2's ``map_io`` does.
 
     YAML keys: ``image`` (required; relative to the YAML's folder unless absolute),
-    ``resolution`` (required, > 0 [m/cell]), ``origin`` (required, ``[x, y, yaw]``:
-    [m, m, rad], the lower-left corner of the lower-left cell), ``negate`` (0/1 or a bool,
-    default 0), ``occupied_thresh`` (default 0.65), ``free_thresh`` (default 0.196), ``mode``
-    (``trinary`` default, ``scale``, ``raw``; any case). The pixel rules are in the module
+    ``resolution`` (required, :data:`MIN_RESOLUTION` to :data:`MAX_RESOLUTION` [m/cell]),
+    ``origin`` (required, ``[x, y, yaw]``: [m, m, rad], within :data:`MAX_ORIGIN`; the
+    lower-left corner of the lower-left cell), ``negate`` (0/1 or a bool, default 0),
+    ``occupied_thresh`` (default 0.65), ``free_thresh`` (default 0.196), ``mode`` (``trinary``
+    default, ``scale``, ``raw``; any case). The pixel rules are in the module
     docstring.
 
     Unknown keys are ignored, as nav2 does, with a warning naming them. Defaulted
@@ -328,9 +342,12 @@ def load_map(yaml_path: str | Path, *, warn: Callable[[str], None] | None = None
             field="image",
         )
     resolution = _number(doc["resolution"], source=yaml_path, field="resolution")
-    if resolution <= 0.0:
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
         raise InputError(
-            f"must be > 0 [m/cell], got {resolution!r}", source=yaml_path, field="resolution"
+            f"must be between {MIN_RESOLUTION:g} and {MAX_RESOLUTION:g} [m/cell], "
+            f"got {resolution!r}",
+            source=yaml_path,
+            field="resolution",
         )
     x, y, yaw = _origin(doc, yaml_path)
     negate = _negate(doc, yaml_path)
