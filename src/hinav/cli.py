@@ -1,7 +1,8 @@
 """The ``hinav`` command line.
 
 Exit codes (a public contract): 0 success, 1 the episode or benchmark did not succeed,
-2 invalid input (one line on stderr naming the file and the field), 3 an internal error.
+2 invalid input (one line on stderr naming the file or option and the field), 3 an
+internal error (a bug in hinav, with a hint to report it).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from hinav.config import MAX_SEED
 from hinav.errors import EXIT_FAILED, EXIT_INVALID, EXIT_OK, HinavError, InputError
 
 EXIT_INTERNAL = 3
@@ -78,7 +80,10 @@ def run(
         str | None,
         typer.Option(help="Sub-goal rule of a DWA planner: fixed or adaptive (ablations)."),
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="Random seed (default: the scenario's).")] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option(min=0, max=MAX_SEED, help="Random seed (default: the scenario's)."),
+    ] = None,
     out: Annotated[
         FsPath | None, typer.Option(help="Output directory (default: out/<scenario name>).")
     ] = None,
@@ -119,6 +124,9 @@ def run(
         else:
             scn = load_scenario(scenario)
         out_dir = out if out is not None else FsPath("out") / scn.name
+        _writable_dir(out_dir, "--out")
+        if bag is not None:
+            _writable_file(bag, "--bag")
         planner_params = None
         if subgoal is not None:
             if subgoal not in ("fixed", "adaptive"):
@@ -140,7 +148,7 @@ def run(
         result.log.meta["scenario_source"] = str(FsPath(scn.source).resolve())
     if nav2_params is not None:
         result.log.meta["nav2_params"] = str(nav2_params.resolve())
-    out_dir.mkdir(parents=True, exist_ok=True)
+    _clear_run_outputs(out_dir)  # a run's directory holds exactly one run
     (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=True))
     written = [out_dir / "metrics.json", *result.log.save(out_dir)]
     if trace and result.trace is not None:
@@ -213,17 +221,104 @@ def run(
     raise typer.Exit(EXIT_OK if result.success else EXIT_FAILED)
 
 
+RUN_OUTPUTS = (
+    "metrics.json", "log.npz", "log.csv", "timing.npz", "trajectory.png", "trace.json",
+    "episode.mp4", "episode.gif",
+)  # fmt: skip
+"""What ``hinav run`` writes into its directory (and removes there before writing)."""
+
+
+def _probe(directory: FsPath) -> None:
+    probe = directory / f".hinav-write-test-{os.getpid()}"
+    probe.write_bytes(b"")
+    probe.unlink()
+
+
+def _writable_dir(path: FsPath, option: str) -> None:
+    """Make ``path`` and check that files can be written into it (before a long run)."""
+    if path.exists() and not path.is_dir():
+        raise InputError("is a file, not a directory", source=path, field=option)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        _probe(path)
+    except OSError as exc:
+        raise InputError(
+            f"cannot write into this directory ({exc.strerror or exc})", source=path, field=option
+        ) from None
+
+
+def _writable_file(path: FsPath, option: str) -> None:
+    """Check that the file ``path`` can be written (its folder is made if needed)."""
+    if path.is_dir():
+        raise InputError("is a directory, not a file", source=path, field=option)
+    if path.exists() and not path.is_file():
+        raise InputError("is not a regular file", source=path, field=option)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _probe(path.parent)
+    except OSError as exc:
+        raise InputError(
+            f"cannot write this file ({exc.strerror or exc})", source=path, field=option
+        ) from None
+
+
+def _clear_run_outputs(directory: FsPath) -> None:
+    """Remove what an earlier ``hinav run`` wrote into ``directory`` (only that)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    for name in RUN_OUTPUTS:
+        (directory / name).unlink(missing_ok=True)
+
+
+def _read_trace(path: FsPath, times: Any) -> list[dict[str, Any]] | None:
+    """``trace.json`` beside a log, if any, checked to belong to that log (one entry per
+    cycle, at the logged times); a damaged or foreign trace is an :class:`InputError`."""
+    if not path.is_file():
+        return None
+    try:
+        trace = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        reason = " ".join(str(exc).split())[:80]
+        raise InputError(f"not a trace written by hinav run ({reason})", source=path) from None
+    if not isinstance(trace, list) or not all(isinstance(e, dict) for e in trace):
+        raise InputError("not a trace written by hinav run (a list of cycles)", source=path)
+    stamps = [e.get("t") for e in trace]
+    if len(stamps) != len(times) or any(
+        not isinstance(a, int | float) or float(a) != float(b)
+        for a, b in zip(stamps, times, strict=True)
+    ):
+        raise InputError(
+            f"does not belong to the log beside it ({len(trace)} cycles, the log has "
+            f"{len(times)}, or other times): re-run with --trace",
+            source=path,
+        )
+    return trace
+
+
 @app.command()
 def validate(
-    file: Annotated[FsPath, typer.Argument(help="A scenario YAML or a map_server map YAML.")],
+    file: Annotated[
+        FsPath,
+        typer.Argument(
+            help="A scenario YAML (or a built-in scenario's name), a map_server map YAML, a "
+            "nav2 params file or a `hinav ros2` params file."
+        ),
+    ],
 ) -> None:
-    """Check a scenario or map file; print what it holds, or one error line (exit 2)."""
+    """Check a scenario, map, nav2 or ROS 2 params file; print what it holds, or one error
+    line (exit 2)."""
     from hinav.io.yamlio import read_yaml
+    from hinav.scenario.spec import resolve_scenario
 
     try:
+        if not file.exists():
+            file = resolve_scenario(str(file))  # a built-in name, else "file not found"
         data = read_yaml(file)
         from hinav.io.nav2params import is_nav2_params
+        from hinav.ros2.config import is_node_params
 
+        if is_node_params(data):
+            _validate_node_params(file)
+            return
         if is_nav2_params(data):
             _validate_nav2(file, data)
             return
@@ -241,7 +336,7 @@ def validate(
             from hinav.scenario.spec import load_scenario
             from hinav.scenario.stack import build_navigator
 
-            scn = load_scenario(file)
+            scn = load_scenario(file, data=data)
             build_navigator(scn)  # validates planner/controller sections too
             w = scn.world
             console.print(
@@ -251,6 +346,24 @@ def validate(
             )
     except InputError as exc:
         _fail_input(exc)
+
+
+def _validate_node_params(file: FsPath) -> None:
+    """Check a ``hinav ros2`` params file as the node does at start-up (no ROS needed)."""
+    from hinav.ros2.config import load_node_config
+    from hinav.ros2.core import NavigatorCore
+
+    config, base = load_node_config(file)
+    NavigatorCore(config, base, file)
+    t = config.topics
+    console.print(
+        f"{file}: hinav ros2 params, control at {config.control_rate:g} Hz, topics "
+        f"{t.odom} {t.scan} {t.path} {t.goal} -> {t.cmd_vel}"
+        f"{', map ' + str(config.map) if config.map else ''}: OK",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
 
 
 def _require(module: str, extra: str, option: str) -> None:
@@ -353,10 +466,12 @@ def export(
             soft_wrap=True,
         )
         raise typer.Exit(EXIT_INVALID) from None
-    trace = None
-    trace_file = log_dir / "trace.json"
-    if trace_file.is_file():
-        trace = json.loads(trace_file.read_text())
+    try:
+        _writable_file(bag, "--bag")
+        trace = _read_trace(log_dir / "trace.json", log.columns["t"])
+    except InputError as exc:
+        _fail_input(exc)
+        return
     seed = int(meta.get("seed", scn.spec.seed))
     scans, source = replay_scans(scn, log.columns, seed)
     summary = write_bag(
@@ -418,7 +533,7 @@ def ros2(
             from hinav.ros2.config import load_node_config
 
             config, base = load_node_config(params)
-            NavigatorCore(config, base)  # validate before starting ROS
+            NavigatorCore(config, base, FsPath(params))  # validate before starting ROS
         else:
             assert sim_robot is not None
             sim_core = SimRobotCore(load_sim_scenario(sim_robot), seed=seed)
@@ -525,24 +640,55 @@ app.command("bench")(_bench)
 app.command("report")(_report)
 
 
+_ClickException: type[Exception] = next(
+    c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException"
+)  # click's base of usage errors (typer may vendor click, so found from typer's own)
+
+
+def _usage_line(exc: Exception) -> str:
+    """A click usage error (bad option value, unknown option or command) as one line."""
+    message = " ".join(str(getattr(exc, "format_message", lambda: str(exc))()).split())
+    hint = getattr(exc, "param_hint", None)
+    param = getattr(exc, "param", None)
+    if hint is None and param is not None:
+        hint = "/".join(getattr(param, "opts", []) or [str(getattr(param, "name", ""))])
+    if isinstance(hint, list | tuple):
+        hint = "/".join(str(h) for h in hint)
+    ctx = getattr(exc, "ctx", None)
+    where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+    hint = str(hint).strip("'\"") if hint else ""
+    if hint:
+        message = message.removeprefix(f"Invalid value for '{hint}': ")
+    return f"hinav: error: {hint + ': ' if hint else ''}{message}{where}"
+
+
 def main() -> None:
-    """Console entry point: run the app, turning stray errors into one line."""
+    """Console entry point: run the app, turning usage errors and stray errors into one line.
+
+    Exit codes: 0 success, 1 an episode or a benchmark trial did not succeed, 2 invalid
+    input (one line naming the file or option and the field), 3 an internal error (a bug in
+    hinav: please report it with the command and ``HINAV_DEBUG=1``'s traceback).
+    """
     try:
-        app()
+        code = app(standalone_mode=False, prog_name="hinav")
     except InputError as exc:  # pragma: no cover - commands handle their own
         error_line(f"hinav: error: {exc}")
         sys.exit(EXIT_INVALID)
-    except KeyboardInterrupt:
+    except _ClickException as exc:
+        error_line(_usage_line(exc))
+        sys.exit(EXIT_INVALID)
+    except (KeyboardInterrupt, typer.Abort):
         err_console.print("hinav: interrupted")
         sys.exit(130)
     except Exception as exc:
         if os.environ.get("HINAV_DEBUG"):
             raise
         error_line(
-            f"hinav: internal error: {type(exc).__name__}: {exc} (set HINAV_DEBUG=1 for the "
-            "traceback)"
+            f"hinav: internal error: {type(exc).__name__}: {exc} -- this is a bug in hinav: "
+            "please report it with the command line and the traceback HINAV_DEBUG=1 prints"
         )
         sys.exit(EXIT_INTERNAL)
+    sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -14,6 +14,9 @@ from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, Validati
 
 from hinav.errors import InputError
 
+MAX_SEED = 2**63 - 1
+"""Largest seed: seeds are stored as 64-bit integers (results stores, logs)."""
+
 Float = Annotated[float, Strict(), AllowInfNan(False)]
 PosFloat = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0)]
 NonNegFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0)]
@@ -58,7 +61,7 @@ def first_error(exc: ValidationError, *, source: object = None, prefix: str = ""
     err = exc.errors(include_url=False)[0]
     loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and "[" in p))
     field = format_location(loc, prefix) or "(top level)"
-    msg = str(err["msg"])
+    msg = str(err["msg"]).removeprefix("Value error, ")  # a validator's own message
     if err.get("type") == "extra_forbidden":
         msg = "unknown key"
     elif err.get("type") == "missing":

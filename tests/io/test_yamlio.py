@@ -38,6 +38,12 @@ def test_same_data_as_the_safe_loader() -> None:
     assert parse_yaml(text) == yaml.safe_load(text)
 
 
+def test_exponents_without_a_dot_or_a_sign_are_numbers() -> None:
+    doc = parse_yaml("a: [1e308, -2E-3, 1.5e2, .5e1, 1.0e+3, 12, 1e, e5, 3e-, '1e3']\n")
+    assert doc["a"] == [1e308, -2e-3, 150.0, 5.0, 1000.0, 12, "1e", "e5", "3e-", "1e3"]
+    assert isinstance(doc["a"][5], int)
+
+
 def test_unsafe_tags_are_refused() -> None:
     with pytest.raises(InputError, match="could not determine a constructor"):
         parse_yaml("a: !!python/object/apply:os.system ['true']\n")

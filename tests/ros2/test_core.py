@@ -118,6 +118,42 @@ def test_params_file_errors_name_the_field(tmp_path: Path) -> None:
         load_node_config(p)
 
 
+@pytest.mark.parametrize(
+    ("body", "field", "reason"),
+    [
+        ("control_rate: 0.0", "hinav.control_rate", "greater than 0"),
+        ("control_rate: 1.0e+9", "hinav.control_rate", "less than or equal to 1000"),
+        ("scan_timeout: 1.0e+9", "hinav.scan_timeout", "less than or equal to 3600"),
+        ("topics: {odom: 'bad topic'}", "hinav.topics.odom", "not a valid ROS 2 topic name"),
+        ("topics: {cmd_vel: /a//b}", "hinav.topics.cmd_vel", "not a valid ROS 2 topic name"),
+        ("topics: {scan: /scan/}", "hinav.topics.scan", "not a valid ROS 2 topic name"),
+        ("topics: {path: /9plan}", "hinav.topics.path", "not a valid ROS 2 topic name"),
+        ("bogus: 1", "hinav.bogus", "unknown key"),
+        ("planner: {name: nope}", "planner.name", "unknown planner 'nope'"),
+        ("map: nowhere.yaml", None, "cannot read the map YAML"),
+    ],
+)
+def test_node_params_are_checked_at_start_up_and_name_the_file(
+    tmp_path: Path, body: str, field: str | None, reason: str
+) -> None:
+    """Every mistake is an InputError before the node spins (``hinav validate`` uses it)."""
+    (tmp_path / "small.yaml").write_text((HERE / "small.yaml").read_text())
+    p = tmp_path / "params.yaml"
+    p.write_text(f"hinav:\n  ros__parameters:\n    scenario: small.yaml\n    {body}\n")
+    with pytest.raises(InputError) as err:
+        config, base = load_node_config(p)
+        NavigatorCore(config, base, p)
+    assert err.value.field == field
+    assert reason in err.value.reason
+    assert err.value.source is not None
+    assert err.value.source.endswith("params.yaml" if field else "nowhere.yaml")
+
+
+@pytest.mark.parametrize("name", ["/odom", "odom", "~/odom", "/robot_1/scan", "/a/b_c/d9"])
+def test_valid_topic_names_pass(name: str) -> None:
+    assert Ros2NodeConfig.model_validate({"topics": {"odom": name}}).topics.odom == name
+
+
 def test_quaternions() -> None:
     for yaw in (-3.0, -1.0, 0.0, 0.5, 3.1):
         assert yaw_from_quaternion(*quaternion_from_yaw(yaw)) == pytest.approx(yaw)

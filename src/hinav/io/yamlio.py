@@ -7,6 +7,7 @@ same key twice is refused: keeping the last value silently would hide a typo.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,15 @@ class _Loader(_BaseLoader):  # type: ignore[valid-type,misc]
                         None, None, f"duplicate key {excerpt(key)}", key_node.start_mark
                     )
         return super().construct_mapping(node, deep=deep)  # type: ignore[no-any-return]
+
+
+# YAML 1.2's floats with an exponent and no dot or no exponent sign (``1e308``, ``1.5e2``),
+# which YAML 1.1 (and so PyYAML) reads as strings: a number where a user wrote one.
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+.0123456789"),
+)
 
 
 def excerpt(value: object, limit: int = 40) -> str:

@@ -23,6 +23,7 @@ from hinav.core.lidar import Scan
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.errors import HinavError, InputError
+from hinav.io.mapio import load_map
 from hinav.nav.navigator import Navigator
 from hinav.ros2.config import Ros2NodeConfig
 from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario, load_scenario
@@ -77,6 +78,7 @@ class NavigatorCore:
 
     config: Ros2NodeConfig
     base: FsPath = field(default_factory=FsPath.cwd)
+    source: FsPath | None = None
 
     def __post_init__(self) -> None:
         cfg = self.config
@@ -106,11 +108,21 @@ class NavigatorCore:
         self.succeeded = False
         self.last_error = ""
         self.scenario: Scenario | None = None
-        # Validate the sections once now, so that a bad params file fails at start-up.
+        # Validate everything once now, so that a bad params file fails at start-up: the
+        # sections on an empty world, and the map (a goal pose is planned on it later).
         line = np.array([[0.0, 0.0], [1.0, 0.0]])
-        spec = validate(ScenarioSpec, self._spec_data(np.zeros(3), line[1], line), source="params")
-        if self.config.map is None:
+        data = self._spec_data(np.zeros(3), line[1], line)
+        data.pop("world", None)
+        src = self.source if self.source is not None else "params"
+        spec = validate(ScenarioSpec, data, source=src)
+        try:
             build_navigator(build_scenario(spec, source=None), global_path=Path(line))
+        except InputError as exc:
+            if exc.source is not None:
+                raise
+            raise InputError(exc.reason, source=src, field=exc.field) from None
+        if self.config.map is not None:
+            load_map(self._map_path())
 
     @property
     def odom_time(self) -> float:
@@ -190,9 +202,12 @@ class NavigatorCore:
         if points is not None:
             data["global_path"] = {"points": [[float(x), float(y)] for x, y in points]}
         if self.config.map is not None:
-            m = FsPath(self.config.map)
-            data["world"] = {"map": str(m if m.is_absolute() else (self.base / m).resolve())}
+            data["world"] = {"map": str(self._map_path())}
         return data
+
+    def _map_path(self) -> FsPath:
+        m = FsPath(str(self.config.map))
+        return m if m.is_absolute() else (self.base / m).resolve()
 
     def _build(self, kind: str, value: FloatArray, pose: FloatArray) -> None:
         points: FloatArray | None

@@ -33,10 +33,20 @@ from pathlib import Path as FsPath
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import (
+    AllowInfNan,
+    BaseModel,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from hinav._types import FloatArray
 from hinav.config import (
+    MAX_SEED,
     Bool,
     Config,
     NonNegFloat,
@@ -81,6 +91,18 @@ DEFAULT_SCENARIO = "aisle"
 # ============================================================================ schema
 
 
+_BOUNDS = {
+    "max_speed": (MAX_SPEED, "m/s"),
+    "min_speed": (MAX_SPEED, "m/s"),
+    "max_yaw_rate": (MAX_SPEED, "rad/s"),
+    "max_accel": (MAX_ACCEL, "m/s^2"),
+    "max_yaw_accel": (MAX_ACCEL, "rad/s^2"),
+    "max_decel": (MAX_ACCEL, "m/s^2"),
+    "safety_margin": (MAX_COORDINATE, "m"),
+}
+"""Largest magnitudes of the robot's limits, with their units."""
+
+
 class RobotSpec(RobotLimits):
     """``robot:``: model, footprint and limits (the limits are :class:`RobotLimits`)."""
 
@@ -109,20 +131,16 @@ class RobotSpec(RobotLimits):
                 raise ValueError("footprint must be a simple polygon with non-zero area")
         if self.max_speed < 0 or self.min_speed > 0:
             raise ValueError("need min_speed <= 0 <= max_speed")
-        for key, bound in (
-            ("max_speed", MAX_SPEED),
-            ("max_yaw_rate", MAX_SPEED),
-            ("max_accel", MAX_ACCEL),
-            ("max_yaw_accel", MAX_ACCEL),
-            ("max_decel", MAX_ACCEL),
-            ("safety_margin", MAX_COORDINATE),
-        ):  # beyond these the kinematics and the solvers overflow
-            value = getattr(self, key)
-            if value is not None and abs(value) > bound:
-                raise ValueError(f"{key} must be at most {bound:g}")
-        if abs(self.min_speed) > MAX_SPEED:
-            raise ValueError(f"min_speed must be at least -{MAX_SPEED:g}")
         return self
+
+    @field_validator(*_BOUNDS)
+    @classmethod
+    def _bounded(cls, value: float | None, info: ValidationInfo) -> float | None:
+        # beyond these the kinematics and the solvers overflow
+        bound, unit = _BOUNDS[str(info.field_name)]
+        if value is not None and abs(value) > bound:
+            raise ValueError(f"must be within +-{bound:g} [{unit}], got {value!r}")
+        return value
 
     def build(self) -> Robot:
         limits = RobotLimits.model_validate({k: getattr(self, k) for k in RobotLimits.model_fields})
@@ -321,7 +339,13 @@ class ComponentSpec(BaseModel):
 class ScenarioSpec(Config):
     """A whole scenario file."""
 
-    name: Str = Field("scenario", description="Scenario name.")
+    name: Str = Field(
+        "scenario",
+        min_length=1,
+        max_length=100,
+        description="Scenario name; it names the default output directory out/<name>, so "
+        "it is one path component: no '/' or '\\', not '.' or '..', printable.",
+    )
     description: Str = Field("", description="Free text.")
     robot: RobotSpec = Field(default_factory=RobotSpec)
     start: PosePoint = Field(description="Start pose [x, y, yaw] [m, m, rad].")
@@ -339,8 +363,21 @@ class ScenarioSpec(Config):
         default_factory=FaultsConfig, description="Faults injected into the episode (none)."
     )
     seed: int = Field(
-        0, strict=True, ge=0, description="Default seed for noise and random worlds (>= 0)."
+        0,
+        strict=True,
+        ge=0,
+        le=MAX_SEED,
+        description="Default seed for noise and random worlds (0 to 2**63 - 1).",
     )
+
+    @field_validator("name")
+    @classmethod
+    def _one_path_component(cls, name: str) -> str:
+        if name in (".", "..") or "/" in name or "\\" in name or not name.isprintable():
+            raise ValueError(
+                "must be one path component (no '/' or '\\', not '.' or '..', printable)"
+            )
+        return name
 
 
 # ============================================================================ runtime
@@ -407,10 +444,16 @@ def resolve_scenario(name_or_path: str | FsPath | None) -> FsPath:
     return builtin_path(str(name_or_path))
 
 
-def load_scenario(name_or_path: str | FsPath | None = None) -> Scenario:
-    """Read, validate and build a scenario file (or a built-in scenario by name)."""
+def load_scenario(name_or_path: str | FsPath | None = None, *, data: Any = None) -> Scenario:
+    """Read, validate and build a scenario file (or a built-in scenario by name).
+
+    Args:
+        name_or_path: The file, or a built-in name (default: :data:`DEFAULT_SCENARIO`).
+        data: The file's parsed YAML, if the caller has read it already (parsed once).
+    """
     path = resolve_scenario(name_or_path)
-    data = read_yaml(path)
+    if data is None:
+        data = read_yaml(path)
     if not isinstance(data, dict):
         raise InputError("a scenario file must be a YAML mapping", source=path)
     spec = validate(ScenarioSpec, data, source=path)

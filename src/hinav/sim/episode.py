@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from hinav._types import FloatArray
+from hinav.config import MAX_SEED
 from hinav.core.path import Path, ProjectionTracker
 from hinav.errors import InputError
 from hinav.interfaces.types import Mode
@@ -85,8 +86,8 @@ def run_episode(
         on_cycle: Called with the simulation time after every cycle (progress bars).
     """
     seed = scenario.spec.seed if seed is None else int(seed)
-    if seed < 0:  # numpy's SeedSequence takes non-negative integers only
-        raise InputError(f"must be an integer >= 0, got {seed}", field="seed")
+    if not 0 <= seed <= MAX_SEED:  # numpy's SeedSequence takes non-negative integers only
+        raise InputError(f"must be an integer from 0 to 2**63 - 1, got {seed}", field="seed")
     p_name, c_name = chosen_names(scenario, planner, controller)
     global_path = resolve_global_path(scenario)
     nav = build_navigator(
