@@ -11,6 +11,7 @@ from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.interfaces.registry import PLANNERS
 from hinav.interfaces.types import Mode, StackContext
+from hinav.planning.recoveries import backoff_path
 from hinav.scenario.stack import load_components
 
 load_components()
@@ -116,7 +117,7 @@ def test_replans_only_when_needed() -> None:
         pose = np.append(first.reference.path.point_at(0.03 * k), 0.0)
         out = p.plan(obs(pose, box, 0.1 * k))
         assert out.reference.version == v0
-    assert p.replans == 1
+    assert p.memory.replans == 1
 
 
 @pytest.mark.parametrize("name", ["dwa", "improved-dwa"])
@@ -143,7 +144,7 @@ def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
     from hinav.planning.perception import ObstacleView
 
     view = ObstacleView.from_scan(o.scan)
-    path = p._backoff(o, view, np.array([2.0, 0.0]))
+    path = backoff_path(p, o, view, np.array([2.0, 0.0]))
     assert path is not None
     start_d = float(view.distance(pose[None, :2])[0])
     s = np.linspace(0.0, path.length, 20)
@@ -156,7 +157,7 @@ def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
         time=0.0, pose=np.array([5.0, 0.0, 0.0]), velocity=np.zeros(2),
         scan=scan_of(box, np.array([5.0, 0.0, 0.0]), 0.0),
     )  # fmt: skip
-    assert p._backoff(far, ObstacleView.from_scan(far.scan), None) is None
+    assert backoff_path(p, far, ObstacleView.from_scan(far.scan), None) is None
 
 
 def test_goal_approach_from_beside_the_end_of_the_path() -> None:

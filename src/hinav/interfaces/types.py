@@ -12,6 +12,7 @@ from hinav._types import FloatArray
 from hinav.core.models import Robot
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.planning import ReferenceKind as ReferenceKind  # re-exported
 
 
 class Mode(StrEnum):
@@ -27,7 +28,7 @@ class Reference:
 
     Attributes:
         path: The global path (nominal mode) or the local path (avoidance mode).
-        kind: ``"global"`` or ``"local"``.
+        kind: Global or local path (equal to the strings ``"global"`` / ``"local"``).
         version: Increases whenever a new path is handed over; trackers reset their
             horizons when it changes (Algorithm 1, line 9).
         speed: Desired cruise speed [m/s].
@@ -38,7 +39,7 @@ class Reference:
     """
 
     path: Path
-    kind: str
+    kind: ReferenceKind
     version: int
     speed: float
     goal: FloatArray

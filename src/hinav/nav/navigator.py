@@ -25,6 +25,7 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.planning import ReferenceKind
 from hinav.interfaces.types import (
     Mode,
     PlanningLayer,
@@ -122,7 +123,7 @@ class Navigator:
         if plan is None:
             ref = Reference(
                 path=self.global_path,
-                kind="global",
+                kind=ReferenceKind.GLOBAL,
                 version=0,
                 speed=0.0,
                 goal=np.asarray(self.global_path.end, dtype=float),

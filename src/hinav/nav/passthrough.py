@@ -9,6 +9,7 @@ from pydantic import Field
 from hinav.config import Config, PosFloat, validate
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.planning import ReferenceKind
 from hinav.interfaces.registry import PLANNERS
 from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 
@@ -29,7 +30,7 @@ class GlobalOnly:
 
     def reset(self, global_path: Path) -> None:
         self._ref = Reference(
-            path=global_path, kind="global", version=0, speed=self.speed, goal=self.goal
+            path=global_path, kind=ReferenceKind.GLOBAL, version=0, speed=self.speed, goal=self.goal
         )
 
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:

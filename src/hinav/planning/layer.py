@@ -18,6 +18,12 @@ Each control cycle the layer
    the local path) and the way ahead is clear by a wider margin (hysteresis) and it has
    spent ``min_avoid_time`` in avoidance, so it does not chatter between modes.
 
+The states refining the two modes and the pure function that moves between them are in
+:mod:`hinav.planning.states`; this module gathers each cycle's facts, runs the action the
+state asks for (a replan, or the recoveries) and applies the transition. The recoveries —
+the goal approach, the back-off after failed replans and the unstick in nominal mode — are
+behaviour objects in :mod:`hinav.planning.recoveries`.
+
 When no local path reaches any sub-goal candidate and ``via_points`` is on (beyond the
 paper, a property of the path generation that both planners share, so the baseline keeps
 its fixed sub-goals and standard critics but is not crippled by the greedy search), the
@@ -36,6 +42,7 @@ otherwise it asks the tracker to stop (reference speed 0) and tries again after
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -43,17 +50,37 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.geometry import wrap_angle
 from hinav.core.observation import Observation
-from hinav.core.path import Path, Projection, ProjectionTracker
+from hinav.core.path import Path, ProjectionTracker
+from hinav.interfaces.planning import LocalPathStatus, ReferenceKind
 from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 from hinav.planning.config import PlannerConfig
 from hinav.planning.dwa import DWAPlanner, LocalPathResult
 from hinav.planning.perception import ObstacleView
+from hinav.planning.recoveries import (
+    BackOff,
+    GoalApproach,
+    Recovery,
+    Situation,
+    Unstick,
+)
 from hinav.planning.risk import (
-    ClearanceProfile,
     Risk,
     clearance_profile,
     path_clearance,
     risk_from_profile,
+)
+from hinav.planning.states import (
+    Action,
+    Attempt,
+    CycleFacts,
+    EpisodeMemory,
+    Outcome,
+    PlannerState,
+    Transition,
+    TransitionName,
+    Trigger,
+    request,
+    transition,
 )
 from hinav.planning.subgoal import SubgoalQuery, make_selector
 from hinav.planning.tracking import MovingObstacleTracker
@@ -94,6 +121,12 @@ class HierarchicalPlanner:
         self._gproj = ProjectionTracker()
         self._lproj = ProjectionTracker()
         self.movers = MovingObstacleTracker(config.tracking)
+        self.approach = GoalApproach()
+        self.backoff = BackOff()
+        self.unstick = Unstick()
+        self.recoveries: tuple[Recovery, ...] = (self.approach, self.unstick)
+        """Tried in this order in nominal mode while the way ahead is clear."""
+        self.memory = EpisodeMemory()
         self.reset(context.global_path)
 
     # ------------------------------------------------------------------ state
@@ -102,30 +135,15 @@ class HierarchicalPlanner:
         self._gproj.reset()
         self._lproj.reset()
         self.movers.reset()
-        self.mode = Mode.NOMINAL
-        self.version = 0
-        self.local: Path | None = None
-        self.local_reached = False
-        self.subgoal: FloatArray | None = None
-        self.plan_time = -np.inf
-        self.avoid_since = 0.0
-        self.failed_at = -np.inf
-        self.plan_clearance = float("inf")
-        self.last_command = np.zeros(2)
-        self.command_hint: FloatArray | None = None
-        self.replans = 0
-        self.failures = 0
-        self._still_since = 0.0
-        self._profile: ClearanceProfile | None = None
-        self._profile_key: tuple[float, int] | None = None
-        self._cycle = 0
-        self._backing_off = False  # following a back-off path (see _backoff)
-        self._failed_in_a_row = 0  # replans that found no local path since the last success
-        self._backoff_at = -np.inf  # when the last back-off path was made [s]
-        self._stopped = False
-        self._approaching = False  # following a straight path to the goal (see _approach)
-        self._approach_at = -np.inf  # when the last approach path was made [s]
-        self._anchor: FloatArray | None = None  # the pose progress is measured from
+        self.memory = EpisodeMemory()
+
+    @property
+    def state(self) -> PlannerState:
+        return self.memory.state
+
+    @property
+    def mode(self) -> Mode:
+        return self.memory.state.mode
 
     def _unmapped(self, view: ObstacleView) -> FloatArray:
         """The scan points not explained by the prior map (``tracking.prior_margin``)."""
@@ -143,16 +161,16 @@ class HierarchicalPlanner:
     def _global_ref(self, speed: float | None = None) -> Reference:
         return Reference(
             path=self.global_path,
-            kind="global",
-            version=self.version,
+            kind=ReferenceKind.GLOBAL,
+            version=self.memory.version,
             speed=self.speed if speed is None else speed,
             goal=self.context.goal_xy,
         )
 
     # ------------------------------------------------------------------ main
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
-        cfg = self.config
-        self._cycle += 1  # the clearance profile of the path ahead is computed once a cycle
+        cfg, mem = self.config, self.memory
+        mem.cycle += 1  # the clearance profile of the path ahead is computed once a cycle
         view = ObstacleView.from_scan(obs.scan, self.context.prior)
         moving = 0
         if cfg.track_moving:
@@ -182,50 +200,54 @@ class HierarchicalPlanner:
                 "obstacle": risk.obstacle.tolist(),
                 "min_clearance": risk.min_clearance,
             }
-        self.last_command = np.asarray(obs.velocity, dtype=float)
+        mem.last_command = np.asarray(obs.velocity, dtype=float)
 
-        if self.mode is Mode.NOMINAL:
-            if risk.blocked and obs.time - self.failed_at >= cfg.retry_period:
-                self._replan(obs, view, gp.s, risk, "blocked", tr)
-            elif risk.blocked:
-                self._stopped = True
-            else:
-                self._stopped = False
-                self._approach(obs, view, gp, tr)
-                if self.mode is Mode.NOMINAL:
-                    self._unstick(obs, view, gp.s, tr)
-        else:
-            self._avoidance_step(obs, view, gp.s, risk, tr)
+        before = mem.state
+        situation, facts = self._facts(Situation(obs=obs, view=view, on_global=gp), risk)
+        req = request(before, facts)
+        attempt: Attempt | None = None
+        if req.action is Action.REPLAN:
+            assert req.trigger is not None
+            attempt = self._replan(situation, self._blocking(situation, risk), req.trigger, tr)
+        elif req.action is Action.RECOVER:
+            attempt = self._recover(situation, tr)
+        outcome = None if attempt is None else attempt.outcome
+        step = transition(before, replace(facts, outcome=outcome))
+        self._enter(step, attempt, situation)
 
-        if self.mode is Mode.AVOIDANCE and self.local is not None and not self._stopped:
+        state = mem.state
+        if state.follows_local:
+            assert mem.local is not None
             ref = Reference(
-                path=self.local,
-                kind="local",
-                version=self.version,
+                path=mem.local,
+                kind=ReferenceKind.LOCAL,
+                version=mem.version,
                 speed=self.speed,
                 goal=self.context.goal_xy,
-                stop_at_end=not self.local_reached,
-                command_hint=self.command_hint,
+                stop_at_end=not mem.local_reached,
+                command_hint=mem.command_hint,
             )
-        elif self._stopped:
+        elif state.stops:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
-        state = "approach" if self._approaching else str(self.mode)  # approaching: avoidance
-        info["planner_state"] = "stopped" if self._stopped else state
-        info["replans"] = self.replans
+        info["planner_state"] = state.label
+        info["replans"] = mem.replans
         if tr is not None:
-            tr["subgoal"] = None if self.subgoal is None else self.subgoal.tolist()
-            tr["mode"] = str(self.mode)
-            tr["stopped"] = self._stopped
-        return PlanOutput(mode=self.mode, reference=ref, trace=tr, info=info)
+            tr["subgoal"] = None if mem.subgoal is None else mem.subgoal.tolist()
+            tr["mode"] = str(state.mode)
+            tr["stopped"] = state.stops
+            tr["state"] = str(state)
+            tr["transition"] = str(step.name)
+        return PlanOutput(mode=state.mode, reference=ref, trace=tr, info=info)
 
     # ------------------------------------------------------------------ pieces
     def _risk(self, s: float, view: ObstacleView, threshold: float) -> Risk:
         """The collision risk ahead for ``threshold``; one clearance profile per cycle."""
-        key = (s, self._cycle)
-        if self._profile_key != key:
-            self._profile = clearance_profile(
+        mem = self.memory
+        key = (s, mem.cycle)
+        if mem.profile_key != key:
+            mem.profile = clearance_profile(
                 self.global_path,
                 s,
                 view,
@@ -233,10 +255,10 @@ class HierarchicalPlanner:
                 self.radius,
                 lookahead=self.config.lookahead,
             )
-            self._profile_key = key
-        assert self._profile is not None
+            mem.profile_key = key
+        assert mem.profile is not None
         return risk_from_profile(
-            self._profile,
+            mem.profile,
             self.global_path,
             view,
             self.offsets,
@@ -245,62 +267,74 @@ class HierarchicalPlanner:
             lookahead=self.config.lookahead,
         )
 
-    def _avoidance_step(
-        self,
-        obs: Observation,
-        view: ObstacleView,
-        s_global: float,
-        risk: Risk,
-        tr: dict[str, Any] | None,
-    ) -> None:
-        cfg = self.config
-        clear = not self._risk(s_global, view, self.margin + cfg.exit_margin).blocked
-        if self.local is None:  # stopped after a failed replan
-            if clear:
-                self._to_nominal()
-            elif obs.time - self.failed_at >= cfg.retry_period:
-                self._replan(obs, view, s_global, risk, "retry", tr)
-            return
-        lp = self._lproj.project(self.local, obs.pose, self.version)
-        remaining = self.local.length - lp.s
-        if self._approaching:
-            self._approach_step(obs, view, lp, remaining)
-            return
+    def _facts(self, sit: Situation, risk: Risk) -> tuple[Situation, CycleFacts]:
+        """This cycle's facts for the current state (only those it needs, in the order
+        that keeps the stall timers as they were), and the situation the recoveries see."""
+        cfg, mem, obs = self.config, self.memory, sit.obs
+        state = mem.state
+        retry_due = obs.time - mem.failed_at >= cfg.retry_period
+        if state.mode is Mode.NOMINAL:
+            return sit, CycleFacts(blocked=risk.blocked, retry_due=retry_due)
+        s_global = sit.on_global.s
+        clear = not self._risk(s_global, sit.view, self.margin + cfg.exit_margin).blocked
+        base = CycleFacts(blocked=risk.blocked, retry_due=retry_due, exit_clear=clear)
+        if state is PlannerState.STOPPED:  # no local path after a failed replan
+            return replace(sit, exit_clear=clear), base
+        assert mem.local is not None
+        lp = self._lproj.project(mem.local, obs.pose, mem.version)
+        sit = replace(sit, on_local=lp, remaining=mem.local.length - lp.s, exit_clear=clear)
+        if state is PlannerState.APPROACH:
+            return sit, replace(base, recovery=self.approach.step(self, sit).status)
         lateral, heading = _lateral_and_heading(self.global_path, s_global, obs.pose)
         on_global = lateral <= cfg.exit_lateral and heading <= cfg.exit_heading
-        dwell = obs.time - self.avoid_since >= cfg.min_avoid_time
-        if clear and dwell and (on_global or remaining < cfg.end_slack):
-            self._to_nominal()
-            return
-        moving = abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05
-        if moving:
-            self._still_since = obs.time
-        stalled = obs.time - self._still_since >= cfg.stall_time
-        reason = None
+        dwell = obs.time - mem.avoid_since >= cfg.min_avoid_time
+        if clear and dwell and (on_global or sit.remaining < cfg.end_slack):
+            return sit, replace(base, rejoin=True)
+        if state is PlannerState.BACKOFF:
+            verdict = self.backoff.step(self, sit)
+            trigger, status = verdict.trigger, verdict.status
+        else:
+            trigger, status = self._trigger(sit, self.stalled(obs)), None
+        replan_due = retry_due and obs.time - mem.plan_time >= cfg.min_replan_interval
+        return sit, replace(base, trigger=trigger, replan_due=replan_due, recovery=status)
+
+    def _trigger(self, sit: Situation, stalled: bool) -> Trigger | None:
+        """Why the local path needs replacing, or ``None``."""
+        cfg, mem, lp = self.config, self.memory, sit.on_local
+        assert lp is not None
         if lp.distance > cfg.replan_deviation:
-            reason = "deviation"
-        elif remaining < cfg.end_slack and not clear:
-            reason = "end_of_local_path"
-        elif stalled:
-            reason = "stalled"  # standing on a local path that leads nowhere any more
-        elif not self._backing_off:  # a back-off path starts inside the margin on purpose
-            clearance = self._local_clearance(lp.s, view)
-            if clearance < 0.5 * self.margin:
-                reason = "local_path_blocked"
-            elif (
-                obs.time - self.plan_time >= cfg.replan_period
-                and clearance < self.plan_clearance - cfg.moved_distance
-            ):
-                reason = "clearance_dropped"
+            return Trigger.DEVIATION
+        if sit.remaining < cfg.end_slack and not sit.exit_clear:
+            return Trigger.END_OF_LOCAL_PATH
+        if stalled:
+            return Trigger.STALLED  # standing on a local path that leads nowhere any more
+        clearance = self.local_clearance(lp.s, sit.view)
+        if clearance < 0.5 * self.margin:
+            return Trigger.LOCAL_PATH_BLOCKED
         if (
-            reason is not None
-            and obs.time - self.failed_at >= cfg.retry_period
-            and obs.time - self.plan_time >= cfg.min_replan_interval
+            sit.obs.time - mem.plan_time >= cfg.replan_period
+            and clearance < mem.plan_clearance - cfg.moved_distance
         ):
-            blocking = (
-                risk if risk.blocked else self._risk(s_global, view, self.margin + cfg.exit_margin)
-            )
-            self._replan(obs, view, s_global, blocking, reason, tr)
+            return Trigger.CLEARANCE_DROPPED
+        return None
+
+    def _blocking(self, sit: Situation, risk: Risk) -> Risk:
+        """The risk a replan avoids: in avoidance, the exit margin's when the safety
+        margin's is clear."""
+        if risk.blocked or not self.memory.state.follows_local:
+            return risk
+        return self._risk(sit.on_global.s, sit.view, self.margin + self.config.exit_margin)
+
+    def _recover(self, sit: Situation, tr: dict[str, Any] | None) -> Attempt:
+        """The first nominal recovery that applies and starts, else nothing."""
+        for recovery in self.recoveries:
+            if recovery.applies(self, sit):
+                attempt = recovery.start(self, sit)
+                if attempt is not None:
+                    if tr is not None and attempt.path is not None:
+                        tr[recovery.name] = attempt.path.points.tolist()
+                    return attempt
+        return Attempt(Outcome.NONE)
 
     def _via_path(
         self, obs: Observation, view: ObstacleView, s_block: tuple[float, float], choice: Any
@@ -327,7 +361,9 @@ class HierarchicalPlanner:
             if side in tried:
                 continue
             tried.add(side)
-            first = self.dwa.generate_path(obs.pose, obs.velocity, via, view, self.last_command)
+            first = self.dwa.generate_path(
+                obs.pose, obs.velocity, via, view, self.memory.last_command
+            )
             if not first.reached:
                 continue
             end = first.poses[-1]
@@ -336,7 +372,7 @@ class HierarchicalPlanner:
             if not second.reached:
                 continue
             joined = LocalPathResult(
-                status="reached",
+                status=LocalPathStatus.REACHED,
                 poses=np.vstack([first.poses, second.poses[1:]]),
                 commands=np.vstack([first.commands, second.commands]),
                 iterations=first.iterations + second.iterations,
@@ -346,134 +382,13 @@ class HierarchicalPlanner:
             return joined, 0
         return None
 
-    def _to_nominal(self) -> None:
-        self.mode = Mode.NOMINAL
-        self.local = None
-        self.subgoal = None
-        self.command_hint = None
-        self._stopped = False
-        self._backing_off = False
-        self._approaching = False
-        self._anchor = None  # progress is measured afresh in nominal mode
-        self.version += 1
-
-    def _standing(self, obs: Observation) -> float:
-        """How long [s] the robot has made no progress: moved less than
-        :data:`STALL_DISTANCE` and turned less than :data:`STALL_TURN` (a yaw-rate jitter
-        of a robot that goes nowhere does not count as motion); restarts with each path."""
-        pose = np.asarray(obs.pose, dtype=float)
-        if not np.all(np.isfinite(pose)):
-            return 0.0  # no pose, no progress to judge (the safety layer stops the robot)
-        a = self._anchor
-        if (
-            a is None
-            or float(np.hypot(pose[0] - a[0], pose[1] - a[1])) > STALL_DISTANCE
-            or abs(float(wrap_angle(pose[2] - a[2]))) > STALL_TURN
-        ):
-            self._anchor = pose.copy()
-            self._still_since = obs.time
-        return obs.time - self._still_since
-
-    def _at_goal(self, obs: Observation) -> bool:
-        """Within the goal tolerance of the goal (false for a non-finite pose)."""
-        here = np.asarray(obs.pose[:2], dtype=float)
-        return bool(
-            float(np.linalg.norm(self.context.goal_xy - here)) <= self.context.goal_tolerance
-        )
-
-    def _approach(
-        self, obs: Observation, view: ObstacleView, gp: Projection, tr: dict[str, Any] | None
-    ) -> None:
-        """Drive straight to the goal when the global path will be used up short of it
-        (the tracker stops at the path's end): within ``approach_distance`` of the end and
-        more than half the goal tolerance beside the path (an avoidance that rejoined
-        late), or past the end, if that straight path keeps the safety margin. A robot on
-        the path just follows it to the goal."""
-        cfg = self.config
-        if not cfg.goal_approach or obs.time - self._approach_at < cfg.retry_period:
-            return
-        remaining = self.global_path.length - gp.s
-        if remaining > cfg.approach_distance:
-            return
-        if remaining > 1e-3 and not gp.distance > 0.5 * self.context.goal_tolerance:
-            return
-        here = np.asarray(obs.pose[:2], dtype=float)
-        goal = self.context.goal_xy
-        if not np.all(np.isfinite(here)) or self._at_goal(obs):
-            return
-        try:
-            path = Path(np.vstack([here, goal]))
-        except ValueError:  # at the goal to the last digit: nothing to approach
-            return
-        s = np.append(np.arange(0.0, path.length, 0.05), path.length)
-        clear, _ = path_clearance(path, s, view, self.offsets, self.radius)
-        if float(np.min(clear)) < self.margin:
-            return
-        self._approach_at = obs.time
-        self._adopt(obs, view, path, False, goal, None)
-        self._approaching = True
-        if tr is not None:
-            tr["approach"] = path.points.tolist()
-
-    def _unstick(
-        self, obs: Observation, view: ObstacleView, s_global: float, tr: dict[str, Any] | None
-    ) -> None:
-        """Back off when the robot has stood ``stall_time`` in nominal mode inside its
-        safety margin, short of the goal: the global path ahead is clear, but the safety
-        layer refuses every forward command (the robot ended an avoidance or an evasion
-        beside an obstacle, off the path), so no replan would ever be asked for."""
-        cfg = self.config
-        if (
-            not cfg.backoff
-            or self._standing(obs) < cfg.stall_time
-            or obs.time - self._backoff_at < BACKOFF_INTERVAL
-            or self._at_goal(obs)
-        ):
-            return
-        ahead = self.global_path.point_at(min(s_global + 1.0, self.global_path.length))
-        path = self._backoff(obs, view, np.asarray(ahead, dtype=float))
-        if path is None:  # outside the margin: standing for another reason
-            return
-        self._backoff_at = obs.time
-        self.failures += 1
-        self._adopt(obs, view, path, False, None, None, backing_off=True)
-        if tr is not None:
-            tr["unstick"] = path.points.tolist()
-
-    def _approach_step(
-        self, obs: Observation, view: ObstacleView, lp: Projection, remaining: float
-    ) -> None:
-        """Follow the approach path to its end; give it up when it is blocked, left or
-        leads nowhere (the nominal mode then stops at the goal or tries again)."""
-        cfg = self.config
-        if (
-            remaining < APPROACH_DONE
-            or lp.distance > cfg.replan_deviation
-            or self._standing(obs) >= cfg.stall_time
-            or self._local_clearance(lp.s, view) < 0.5 * self.margin
-        ):
-            self._to_nominal()
-
-    def _local_clearance(self, s_local: float, view: ObstacleView) -> float:
-        """Smallest footprint clearance [m] along the local path ahead (look-ahead long)."""
-        assert self.local is not None
-        hi = min(self.local.length, s_local + self.config.lookahead)
-        if not np.isfinite(s_local) or hi - s_local < 0.05:
-            return float("inf")
-        s = np.arange(s_local, hi, 0.05)
-        clear, _ = path_clearance(self.local, s, view, self.offsets, self.radius)
-        return float(np.min(clear))
-
     def _replan(
-        self,
-        obs: Observation,
-        view: ObstacleView,
-        s_global: float,
-        risk: Risk,
-        reason: str,
-        tr: dict[str, Any] | None,
-    ) -> None:
-        cfg = self.config
+        self, sit: Situation, risk: Risk, reason: Trigger, tr: dict[str, Any] | None
+    ) -> Attempt:
+        """Select a sub-goal and generate a local path to it (a via point, a partial
+        path, or a back-off when none reaches it)."""
+        cfg, mem, obs, view = self.config, self.memory, sit.obs, sit.view
+        s_global = sit.on_global.s
         s_block = risk.s_blocked if risk.blocked else (s_global, s_global)
         obstacle = risk.obstacle if risk.blocked else obs.pose[:2]
         query = SubgoalQuery(
@@ -490,18 +405,16 @@ class HierarchicalPlanner:
             tail=cfg.join_length,
         )
         choice = self.selector.select(query)
-        if choice.rule == "deferred":
+        if choice.deferred:
             if tr is not None:
-                tr["replan"] = {"reason": reason, "attempts": 0, **choice.trace()}
-            if self.mode is Mode.AVOIDANCE and reason in ("end_of_local_path", "retry", "stalled"):
-                self._to_nominal()  # the local path is used up: approach on the global path
-            return  # obstacle still far and nothing feasible within the radius: come closer
+                tr["replan"] = {"reason": str(reason), "attempts": 0, **choice.trace()}
+            return Attempt(Outcome.DEFERRED)  # obstacle still far, nothing feasible: come closer
         best: tuple[LocalPathResult, int] | None = None
         attempts = 0
         for i in range(min(len(choice.points), cfg.max_attempts)):
             attempts += 1
             res = self.dwa.generate_path(
-                obs.pose, obs.velocity, choice.points[i], view, self.last_command
+                obs.pose, obs.velocity, choice.points[i], view, mem.last_command
             )
             if res.reached:
                 best = (res, i)
@@ -522,41 +435,21 @@ class HierarchicalPlanner:
                 best = via
                 attempts += 1
         if tr is not None:
-            tr["replan"] = {"reason": reason, "attempts": attempts, **choice.trace()}
-        self.replans += 1
-        self.plan_time = obs.time
-        at_rest = abs(float(obs.velocity[0])) < 0.02 and abs(float(obs.velocity[1])) < 0.05
-        if (
-            best is None
-            and cfg.backoff
-            and at_rest
-            and self._failed_in_a_row >= BACKOFF_AFTER_FAILURES
-            and obs.time - self._backoff_at >= BACKOFF_INTERVAL
-        ):  # stuck for real (not a phantom return next to the robot for a cycle)
-            backoff = self._backoff(obs, view, choice.best)
-        else:
-            backoff = None
-        if backoff is not None:
-            self._backoff_at = obs.time
-            self.failures += 1
-            self._adopt(obs, view, backoff, False, choice.best, None, backing_off=True)
-            if tr is not None:
-                tr["replan"]["status"] = "backoff"
-                tr["local_path"] = backoff.points.tolist()
-            return
+            tr["replan"] = {"reason": str(reason), "attempts": attempts, **choice.trace()}
+        mem.replans += 1
+        mem.plan_time = obs.time
         if best is None:
-            self.failures += 1
-            self._failed_in_a_row += 1
-            self.failed_at = obs.time
-            self.local = None
-            self.subgoal = choice.best
-            self._stopped = True
-            if self.mode is Mode.NOMINAL:
-                self.mode = Mode.AVOIDANCE
-                self.avoid_since = obs.time
+            stuck = replace(sit, subgoal=choice.best)
+            backoff = self.backoff.start(self, stuck) if self.backoff.applies(self, stuck) else None
+            if backoff is not None:
+                if tr is not None:
+                    tr["replan"]["status"] = str(Outcome.BACKOFF)
+                    assert backoff.path is not None
+                    tr["local_path"] = backoff.path.points.tolist()
+                return backoff
             if tr is not None:
-                tr["replan"]["status"] = "failed"
-            return
+                tr["replan"]["status"] = str(Outcome.FAILED)
+            return Attempt(Outcome.FAILED, subgoal=choice.best)
         res, i = best
         points = res.poses[:, :2]
         points = np.vstack([obs.pose[None, :2], points[1:]]) if len(points) > 1 else points
@@ -571,91 +464,108 @@ class HierarchicalPlanner:
         except ValueError:  # a path of one point: the robot is at the sub-goal
             local = Path(np.vstack([points[:1], self.global_path.point_at(s_global + 0.1)[None]]))
         hint = res.commands[0].copy() if len(res.commands) else None
-        self._adopt(obs, view, local, reached, np.asarray(choice.points[i]), hint)
         if tr is not None:
-            tr["replan"]["status"] = res.status
+            tr["replan"]["status"] = str(res.status)
             tr["replan"]["chosen"] = i
             tr["local_path"] = local.points.tolist()
             if res.first is not None:
                 tr["dwa"] = res.first.trace()
+        return Attempt(
+            Outcome.LOCAL_PATH,
+            path=local,
+            reached=reached,
+            subgoal=np.asarray(choice.points[i]),
+            hint=hint,
+        )
 
-    def _adopt(
-        self,
-        obs: Observation,
-        view: ObstacleView,
-        local: Path,
-        reached: bool,
-        subgoal: FloatArray | None,
-        hint: FloatArray | None,
-        *,
-        backing_off: bool = False,
-    ) -> None:
-        """Follow ``local`` from now on (avoidance mode, a new reference version)."""
-        self.local = local
-        self.local_reached = reached
-        self.plan_clearance = self._local_clearance(0.0, view)
-        self.subgoal = subgoal
-        self.command_hint = hint
-        if self.mode is Mode.NOMINAL:
-            self.avoid_since = obs.time
-        self.mode = Mode.AVOIDANCE
-        self._stopped = False
-        self._backing_off = backing_off
-        self._approaching = False
-        self._failed_in_a_row = 0
-        self._still_since = obs.time
-        self._anchor = np.asarray(obs.pose, dtype=float).copy()
-        self.version += 1
+    def _enter(self, step: Transition, attempt: Attempt | None, sit: Situation) -> None:
+        """Apply the transition: follow the attempt's path, record a failure, or leave
+        avoidance mode; then the state is ``step.state``."""
+        mem, obs = self.memory, sit.obs
+        before = mem.state
+        if attempt is not None and attempt.path is not None:
+            assert step.state.follows_local
+            self._adopt(sit, attempt)
+        elif step.name is TransitionName.REPLAN_FAILED:
+            assert attempt is not None
+            mem.failures += 1
+            mem.failed_in_a_row += 1
+            mem.failed_at = obs.time
+            mem.local = None
+            mem.subgoal = attempt.subgoal
+            if before.mode is Mode.NOMINAL:
+                mem.avoid_since = obs.time
+        elif step.state.mode is Mode.NOMINAL and before.mode is Mode.AVOIDANCE:
+            mem.local = None
+            mem.subgoal = None
+            mem.command_hint = None
+            mem.anchor = None  # progress is measured afresh in nominal mode
+            mem.version += 1
+        mem.state = step.state
 
-    def _backoff(
-        self, obs: Observation, view: ObstacleView, subgoal: FloatArray | None
-    ) -> Path | None:
-        """A short straight path out of the safety margin, or ``None`` when the robot is
-        outside it (or no direction gets out).
+    def _adopt(self, sit: Situation, attempt: Attempt) -> None:
+        """Follow the attempt's path from now on (a new reference version)."""
+        mem, obs = self.memory, sit.obs
+        assert attempt.path is not None
+        mem.local = attempt.path
+        mem.local_reached = attempt.reached
+        mem.plan_clearance = self.local_clearance(0.0, sit.view)
+        mem.subgoal = attempt.subgoal
+        mem.command_hint = attempt.hint
+        if mem.state.mode is Mode.NOMINAL:
+            mem.avoid_since = obs.time
+        mem.failed_in_a_row = 0
+        mem.still_since = obs.time
+        mem.anchor = np.asarray(obs.pose, dtype=float).copy()
+        mem.version += 1
 
-        The robot's footprint clearance [m] is ``c < margin + extra_margin``; the path is
-        ``max(margin + extra_margin - c, end_slack) + 0.15`` m long, in the one of
-        :data:`BACKOFF_DIRECTIONS` directions whose clearance never drops below ``c``
-        along it and is largest at its end (ties: towards the sub-goal). The tracker
-        turns onto it and drives it, then the layer replans from outside the margin.
-        """
-        keep = self.margin + self.dwa.config.generator.extra_margin
+    def standing(self, obs: Observation) -> float:
+        """How long [s] the robot has made no progress: moved less than
+        :data:`STALL_DISTANCE` and turned less than :data:`STALL_TURN` (a yaw-rate jitter
+        of a robot that goes nowhere does not count as motion); restarts with each path."""
+        mem = self.memory
+        pose = np.asarray(obs.pose, dtype=float)
+        if not np.all(np.isfinite(pose)):
+            return 0.0  # no pose, no progress to judge (the safety layer stops the robot)
+        a = mem.anchor
+        if (
+            a is None
+            or float(np.hypot(pose[0] - a[0], pose[1] - a[1])) > STALL_DISTANCE
+            or abs(float(wrap_angle(pose[2] - a[2]))) > STALL_TURN
+        ):
+            mem.anchor = pose.copy()
+            mem.still_since = obs.time
+        return obs.time - mem.still_since
+
+    def stalled(self, obs: Observation) -> bool:
+        """Whether the robot's velocity has stayed near zero for ``stall_time`` (the timer
+        restarts whenever it moves, and with each path)."""
+        mem = self.memory
+        moving = abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05
+        if moving:
+            mem.still_since = obs.time
+        return obs.time - mem.still_since >= self.config.stall_time
+
+    def at_goal(self, obs: Observation) -> bool:
+        """Within the goal tolerance of the goal (false for a non-finite pose)."""
         here = np.asarray(obs.pose[:2], dtype=float)
-        # the covering circles' reach from the centre: a bound at any heading
-        reach = self.radius + float(np.max(np.linalg.norm(self.offsets, axis=1), initial=0.0))
-        now = float(view.distance(here[None])[0]) - reach
-        if not np.isfinite(now) or now >= keep:
-            return None
-        length = max(keep - max(now, 0.0), self.config.end_slack) + 0.15
-        angles = np.linspace(-np.pi, np.pi, BACKOFF_DIRECTIONS, endpoint=False)
-        dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-        steps = np.linspace(0.0, length, 8)[1:]
-        pts = here[None, None, :] + steps[None, :, None] * dirs[:, None, :]  # (D, S, 2)
-        clear = view.distance(pts) - reach  # (D, S)
-        ok = np.all(clear >= now - 1e-3, axis=1)
-        if not np.any(ok):
-            return None
-        end = np.where(ok, clear[:, -1], -np.inf)
-        toward = np.zeros(len(angles))
-        if subgoal is not None and np.all(np.isfinite(subgoal)):
-            goal_dir = np.asarray(subgoal, dtype=float)[:2] - here
-            n = float(np.linalg.norm(goal_dir))
-            if n > 1e-9:
-                toward = dirs @ (goal_dir / n)
-        # the most clearance at the end (rounded to a centimetre), then towards the sub-goal
-        k = int(np.lexsort((-toward, -np.round(end, 2)))[0])
-        return Path(np.vstack([here, here + length * dirs[k]]))
+        return bool(
+            float(np.linalg.norm(self.context.goal_xy - here)) <= self.context.goal_tolerance
+        )
+
+    def local_clearance(self, s_local: float, view: ObstacleView) -> float:
+        """Smallest footprint clearance [m] along the local path ahead (look-ahead long)."""
+        local = self.memory.local
+        assert local is not None
+        hi = min(local.length, s_local + self.config.lookahead)
+        if not np.isfinite(s_local) or hi - s_local < 0.05:
+            return float("inf")
+        s = np.arange(s_local, hi, 0.05)
+        clear, _ = path_clearance(local, s, view, self.offsets, self.radius)
+        return float(np.min(clear))
 
 
 STALL_DISTANCE = 0.05
 """[m] Moving less than this (and turning less than STALL_TURN) is standing."""
 STALL_TURN = 0.2
 """[rad] See STALL_DISTANCE."""
-APPROACH_DONE = 0.02
-"""[m] An approach path is finished with this much of it left."""
-BACKOFF_DIRECTIONS = 16
-"""Directions a back-off path is tried in (evenly spaced)."""
-BACKOFF_AFTER_FAILURES = 3
-"""Failed replans in a row, the robot at rest, before a back-off is tried."""
-BACKOFF_INTERVAL = 5.0
-"""[s] Least time between two back-off paths."""

@@ -40,6 +40,7 @@ from pydantic import Field
 from hinav._types import FloatArray
 from hinav.config import Config, NonNegFloat, PosFloat
 from hinav.core.path import Path
+from hinav.interfaces.planning import SubgoalRule
 from hinav.planning.perception import ObstacleView
 from hinav.registry import Registry
 
@@ -96,22 +97,34 @@ class SubgoalChoice:
         points: ``(N, 2)`` candidates in order of preference [m].
         s: ``(N,)`` their arc lengths on the global path [m].
         costs: Per-term costs ``(N,)`` (for the decision trace), in the same order.
-        rule: Which rule produced the candidates (``next_subpath``, ``current_subpath``,
-            ``beyond_obstacle``, ``fixed``).
+        rule: Which rule produced the candidates; ``None`` for none.
+        backups: Whether backups follow the rule's candidates (the next sub-path beyond
+            the obstacle, tried when no local path reaches the candidates of Gamma).
     """
 
     points: FloatArray
     s: FloatArray
     costs: dict[str, FloatArray] = field(default_factory=dict)
-    rule: str = ""
+    rule: SubgoalRule | None = None
+    backups: bool = False
 
     @property
     def best(self) -> FloatArray | None:
         return None if len(self.points) == 0 else np.asarray(self.points[0])
 
+    @property
+    def deferred(self) -> bool:
+        """No sub-goal yet: the robot keeps its reference and comes closer."""
+        return self.rule is SubgoalRule.DEFERRED
+
+    @property
+    def label(self) -> str:
+        """The rule as the log and the decision trace name it (``next_subpath+backups``)."""
+        return ("" if self.rule is None else str(self.rule)) + ("+backups" if self.backups else "")
+
     def trace(self, limit: int = 40) -> dict[str, Any]:
         return {
-            "rule": self.rule,
+            "rule": self.label,
             "candidates": self.points[:limit].tolist(),
             "s": self.s[:limit].tolist(),
             "costs": {k: v[:limit].tolist() for k, v in self.costs.items()},
@@ -143,7 +156,7 @@ class FixedSubgoal:
     def select(self, query: SubgoalQuery) -> SubgoalChoice:
         s = min(query.s_robot + self.config.interval, query.path.length)
         return SubgoalChoice(
-            points=query.path.point_at(np.array([s])), s=np.array([s]), rule="fixed"
+            points=query.path.point_at(np.array([s])), s=np.array([s]), rule=SubgoalRule.FIXED
         )
 
 
@@ -220,7 +233,7 @@ class AdaptiveSubgoal:
     def __init__(self, config: AdaptiveSubgoalConfig | None = None) -> None:
         self.config = config or AdaptiveSubgoalConfig()
 
-    def viable_region(self, query: SubgoalQuery) -> tuple[FloatArray, str]:
+    def viable_region(self, query: SubgoalQuery) -> tuple[FloatArray, SubgoalRule]:
         """Arc lengths ``(N,)`` of the candidates in ``Gamma`` (eq. 13) and the rule used."""
         cfg = self.config
         path = query.path
@@ -229,10 +242,11 @@ class AdaptiveSubgoal:
             lo, hi, rule = (
                 (j + 1) * cfg.subpath_length,
                 (j + 2) * cfg.subpath_length,
-                "next_subpath",
+                SubgoalRule.NEXT_SUBPATH,
             )
         else:
-            lo, hi, rule = j * cfg.subpath_length, (j + 1) * cfg.subpath_length, "current_subpath"
+            lo, hi = j * cfg.subpath_length, (j + 1) * cfg.subpath_length
+            rule = SubgoalRule.CURRENT_SUBPATH
         beyond = (
             query.s_blocked[1] + cfg.spacing if np.isfinite(query.s_blocked[1]) else query.s_robot
         )
@@ -242,7 +256,7 @@ class AdaptiveSubgoal:
             pts = path.point_at(s)
             dist = np.linalg.norm(pts - query.position, axis=1)
             keep = dist <= cfg.radius
-            if rule == "current_subpath":
+            if rule is SubgoalRule.CURRENT_SUBPATH:
                 keep &= dist > float(np.linalg.norm(query.position - query.obstacle))
             s = s[keep]
         return s, rule
@@ -269,8 +283,10 @@ class AdaptiveSubgoal:
         if not np.any(feasible):
             ahead = query.s_blocked[0] - query.s_robot
             if np.isfinite(ahead) and ahead > self.config.defer_distance:
-                return SubgoalChoice(points=np.zeros((0, 2)), s=np.zeros(0), rule="deferred")
-            s, rule = self.beyond_obstacle(query), "beyond_obstacle"
+                return SubgoalChoice(
+                    points=np.zeros((0, 2)), s=np.zeros(0), rule=SubgoalRule.DEFERRED
+                )
+            s, rule = self.beyond_obstacle(query), SubgoalRule.BEYOND_OBSTACLE
             feasible = self.feasible(query, s)
             if not np.any(feasible):
                 feasible = np.ones(len(s), dtype=bool)  # nothing free: let the DWA try
@@ -283,7 +299,8 @@ class AdaptiveSubgoal:
         order = order[d_ob[order] > self.config.obstacle_threshold]
         chosen_s = s[order]
         chosen_costs = {k: v[order] for k, v in costs.items()}
-        if rule != "beyond_obstacle":
+        backups = False
+        if rule is not SubgoalRule.BEYOND_OBSTACLE:
             # backups, tried when no local path reaches the candidates of Gamma: the next
             # sub-path beyond the obstacle, cheapest first
             extra = self.beyond_obstacle(query)
@@ -304,11 +321,15 @@ class AdaptiveSubgoal:
                 chosen_costs = {
                     k: np.concatenate([chosen_costs[k], ce[k][oe], costs[k][rest]]) for k in costs
                 }
-                rule += "+backups"
+                backups = True
             elif not len(order):
                 chosen_s, chosen_costs = s, costs
         return SubgoalChoice(
-            points=query.path.point_at(chosen_s), s=chosen_s, costs=chosen_costs, rule=rule
+            points=query.path.point_at(chosen_s),
+            s=chosen_s,
+            costs=chosen_costs,
+            rule=rule,
+            backups=backups,
         )
 
 
