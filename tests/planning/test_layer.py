@@ -244,3 +244,28 @@ def test_a_robot_standing_inside_the_margin_in_nominal_mode_backs_off() -> None:
     end = out.reference.path.end
     assert np.linalg.norm(end - [1.0, 0.55]) > np.linalg.norm(pose[:2] - [1.0, 0.55]) + 0.05
     assert stand(layer(backoff=False), 2.5).reference.kind == "global"
+
+
+def test_the_trace_names_the_state_and_the_transition_each_cycle() -> None:
+    """Blocked ahead: a replan makes a local path; clear and back on the path after the
+    dwell: rejoined; the log's ``planner_state`` keeps its old strings."""
+    p = layer(min_avoid_time=1.0)
+    box = disc((1.5, 0.0), 0.2)
+    clear = p.plan(obs(np.array([0.0, 0.0, 0.0]), disc((3.0, 1.2), 0.2), 0.0), trace=True)
+    assert clear.trace is not None
+    assert (clear.trace["state"], clear.trace["transition"]) == ("nominal", "clear")
+    out = p.plan(obs(np.array([0.0, 0.0, 0.0]), box, 0.1), trace=True)
+    assert out.trace is not None
+    assert (out.trace["state"], out.trace["transition"]) == ("avoidance", "local_path")
+    assert out.trace["replan"]["reason"] == "blocked" and out.trace["mode"] == "avoidance"
+    assert type(out.info["planner_state"]) is str and out.info["planner_state"] == "avoidance"
+    held = p.plan(obs(np.array([0.05, 0.0, 0.0]), box, 0.2), trace=True)
+    assert held.trace is not None and held.trace["transition"] == "follow"
+    lp = out.reference.path
+    for k, s in enumerate(np.arange(0.5, lp.length - 0.5, 0.5)):  # along it, the box there
+        p.plan(obs(np.append(lp.point_at(s), 0.0), box, 0.3 + 0.1 * k))
+    end = lp.end  # back on the global path, the way clear, the dwell passed
+    back = p.plan(obs(np.array([end[0], end[1], 0.0]), np.zeros((0, 2)), 3.0), trace=True)
+    assert back.trace is not None
+    assert (back.trace["state"], back.trace["transition"]) == ("nominal", "rejoined")
+    assert all(type(v) is str for v in (back.trace["state"], back.trace["transition"]))

@@ -116,3 +116,20 @@ def test_deferred_while_far_then_beyond_obstacle() -> None:
     near = sel.select(query(wall, 2.5, (3.55, 4.45)))
     assert near.best is not None
     assert near.s[0] > 4.45
+
+
+def test_the_rule_is_an_enum_with_a_backups_flag_and_the_old_label() -> None:
+    from hinav.interfaces.planning import SubgoalRule
+
+    sel = AdaptiveSubgoal(AdaptiveSubgoalConfig(radius=2.0))
+    post = disc_points((3.0, 0.0), 0.2)
+    choice = sel.select(query(post, 2.1, (2.55, 3.45)))  # 0.1 m into the sub-path [2, 4]
+    assert choice.rule is SubgoalRule.CURRENT_SUBPATH and choice.backups
+    assert choice.label == "current_subpath+backups" == choice.trace()["rule"]
+    assert type(choice.label) is str and not choice.deferred
+    assert choice.s.max() > 4.0  # the backups: the next sub-path beyond the obstacle
+    far = sel.select(query(disc_points((4.0, 0.0), 0.2), 0.0, (3.55, 4.45)))
+    assert far.rule is SubgoalRule.DEFERRED and far.deferred and not far.backups
+    assert far.label == "deferred"
+    fixed = FixedSubgoal().select(query(post, 1.0, (2.55, 3.45)))
+    assert fixed.rule is SubgoalRule.FIXED and fixed.label == "fixed" and not fixed.backups
