@@ -10,7 +10,7 @@ Each recovery is one class in the shape of nav2's recovery behaviours (Spin, Bac
   to follow it, if any.
 
 The layer (the ``host``) owns the state machine (:mod:`hinav.planning.states`): it tries the
-nominal recoveries in order when the way is clear (:attr:`GoalApproach`, then
+nominal recoveries in order when the way is clear (:class:`GoalApproach`, then
 :class:`Unstick`), starts a :class:`BackOff` after failed replans, and calls ``step`` of the
 recovery its state runs. Adding a recovery is one class plus its place in that order.
 """
