@@ -11,6 +11,7 @@ from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.interfaces.registry import PLANNERS
 from hinav.interfaces.types import Mode, StackContext
+from hinav.planning.recoveries import backoff_path
 from hinav.scenario.stack import load_components
 
 load_components()
@@ -116,7 +117,7 @@ def test_replans_only_when_needed() -> None:
         pose = np.append(first.reference.path.point_at(0.03 * k), 0.0)
         out = p.plan(obs(pose, box, 0.1 * k))
         assert out.reference.version == v0
-    assert p.replans == 1
+    assert p.memory.replans == 1
 
 
 @pytest.mark.parametrize("name", ["dwa", "improved-dwa"])
@@ -143,7 +144,7 @@ def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
     from hinav.planning.perception import ObstacleView
 
     view = ObstacleView.from_scan(o.scan)
-    path = p._backoff(o, view, np.array([2.0, 0.0]))
+    path = backoff_path(p, o, view, np.array([2.0, 0.0]))
     assert path is not None
     start_d = float(view.distance(pose[None, :2])[0])
     s = np.linspace(0.0, path.length, 20)
@@ -156,7 +157,7 @@ def test_backoff_from_inside_the_margin_leads_away_from_the_obstacle() -> None:
         time=0.0, pose=np.array([5.0, 0.0, 0.0]), velocity=np.zeros(2),
         scan=scan_of(box, np.array([5.0, 0.0, 0.0]), 0.0),
     )  # fmt: skip
-    assert p._backoff(far, ObstacleView.from_scan(far.scan), None) is None
+    assert backoff_path(p, far, ObstacleView.from_scan(far.scan), None) is None
 
 
 def test_goal_approach_from_beside_the_end_of_the_path() -> None:
@@ -243,3 +244,28 @@ def test_a_robot_standing_inside_the_margin_in_nominal_mode_backs_off() -> None:
     end = out.reference.path.end
     assert np.linalg.norm(end - [1.0, 0.55]) > np.linalg.norm(pose[:2] - [1.0, 0.55]) + 0.05
     assert stand(layer(backoff=False), 2.5).reference.kind == "global"
+
+
+def test_the_trace_names_the_state_and_the_transition_each_cycle() -> None:
+    """Blocked ahead: a replan makes a local path; clear and back on the path after the
+    dwell: rejoined; the log's ``planner_state`` keeps its old strings."""
+    p = layer(min_avoid_time=1.0)
+    box = disc((1.5, 0.0), 0.2)
+    clear = p.plan(obs(np.array([0.0, 0.0, 0.0]), disc((3.0, 1.2), 0.2), 0.0), trace=True)
+    assert clear.trace is not None
+    assert (clear.trace["state"], clear.trace["transition"]) == ("nominal", "clear")
+    out = p.plan(obs(np.array([0.0, 0.0, 0.0]), box, 0.1), trace=True)
+    assert out.trace is not None
+    assert (out.trace["state"], out.trace["transition"]) == ("avoidance", "local_path")
+    assert out.trace["replan"]["reason"] == "blocked" and out.trace["mode"] == "avoidance"
+    assert type(out.info["planner_state"]) is str and out.info["planner_state"] == "avoidance"
+    held = p.plan(obs(np.array([0.05, 0.0, 0.0]), box, 0.2), trace=True)
+    assert held.trace is not None and held.trace["transition"] == "follow"
+    lp = out.reference.path
+    for k, s in enumerate(np.arange(0.5, lp.length - 0.5, 0.5)):  # along it, the box there
+        p.plan(obs(np.append(lp.point_at(s), 0.0), box, 0.3 + 0.1 * k))
+    end = lp.end  # back on the global path, the way clear, the dwell passed
+    back = p.plan(obs(np.array([end[0], end[1], 0.0]), np.zeros((0, 2)), 3.0), trace=True)
+    assert back.trace is not None
+    assert (back.trace["state"], back.trace["transition"]) == ("nominal", "rejoined")
+    assert all(type(v) is str for v in (back.trace["state"], back.trace["transition"]))
