@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hinav.core.drive import drive_response
+from hinav.core.models import RobotLimits, Unicycle
 from hinav.errors import NumericalError
 from hinav.scenario.spec import ScenarioSpec, build_scenario
 from hinav.sim.simulator import STRUCK_AT_REST, Simulator, Status
@@ -151,3 +153,43 @@ def test_same_seed_same_scans() -> None:
     c.reset(seed=8)
     oc = c.step(np.array([0.5, 0.1]))[0]
     assert not np.array_equal(oc.scan.ranges, a.step(np.array([0.5, 0.1]))[0].scan.ranges)
+
+
+def test_the_drive_model_ramps_within_the_acceleration_limits() -> None:
+    """One drive model for the simulator and the safety layer, checked by hand."""
+    limits = RobotLimits(max_speed=0.5, max_accel=0.5, max_decel=1.0, max_yaw_accel=2.0)
+    model = Unicycle(limits=limits)
+    vel = np.zeros(2)
+    speeds, yaw_rates = [], []
+    for _ in range(6):  # a step to (0.5 m/s, 1 rad/s) from rest, 0.2 s steps
+        vel = drive_response(model, vel, np.array([0.5, 1.0]), 0.2)
+        speeds.append(float(vel[0]))
+        yaw_rates.append(float(vel[1]))
+    # +0.1 m/s (max_accel dt) per step up to the target; +0.4 rad/s (max_yaw_accel dt),
+    # saturated at max_yaw_rate = 1 rad/s
+    np.testing.assert_allclose(speeds, [0.1, 0.2, 0.3, 0.4, 0.5, 0.5], atol=1e-12)
+    np.testing.assert_allclose(yaw_rates, [0.4, 0.8, 1.0, 1.0, 1.0, 1.0], atol=1e-12)
+    # braking (towards zero, or reversing) at max_decel: -0.2 m/s per 0.2 s step
+    np.testing.assert_allclose(
+        drive_response(model, np.array([0.5, 0.0]), np.array([-0.3, 0.0]), 0.2), [0.3, 0.0]
+    )
+    # the command beyond the limits is saturated: 0.5 m/s at most
+    np.testing.assert_allclose(
+        drive_response(model, np.array([0.45, 0.0]), np.array([2.0, 0.0]), 0.2), [0.5, 0.0]
+    )
+    # broadcast over a batch of velocities
+    batch = drive_response(model, np.array([[0.0, 0.0], [0.5, 1.0]]), np.zeros(2), 0.2)
+    np.testing.assert_allclose(batch, [[0.0, 0.0], [0.3, 0.6]], atol=1e-12)
+
+
+def test_the_simulator_follows_the_drive_model() -> None:
+    sim = Simulator(build_scenario(scenario(robot={"radius": 0.15, "max_speed": 1.0})))
+    sim.reset(seed=0)
+    model = sim.robot.model
+    dt = sim.settings.dt
+    vel = np.zeros(2)
+    for cmd in ([1.0, 0.5], [1.0, 0.5], [0.2, -1.0], [0.0, 0.0]):
+        sim.step(np.array(cmd))
+        for _ in range(sim.settings.substeps):
+            vel = drive_response(model, vel, model.saturate(np.array(cmd)), dt)
+        np.testing.assert_array_equal(sim.velocity, vel)

@@ -3,9 +3,10 @@
 ``reset(seed=...) -> (observation, info)`` and ``step(command) -> (observation, reward,
 terminated, truncated, info)``. A command ``(v, omega)`` [m/s, rad/s] is held for one control
 period; the physics runs at a finer step ``dt``: each physics step the actual velocity moves
-towards the command within the acceleration limits (the drive's response), is saturated to
-the speed and yaw-rate limits (and the steering limit of a bicycle), and the pose is
-integrated exactly (see :mod:`hinav.core.models`). After every physics step the footprint is
+towards the command within the acceleration limits and is saturated to the speed and
+yaw-rate limits (and the steering limit of a bicycle; the drive's response,
+:func:`~hinav.core.drive.drive_response`), and the pose is integrated exactly (see
+:mod:`hinav.core.models`). After every physics step the footprint is
 checked exactly against every obstacle, moving ones at their current position, and against
 the world bounds. The lidar is read at the end of each control period.
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.core.collision import clearance, footprint_collides, out_of_bounds
+from hinav.core.drive import drive_response
 from hinav.core.geometry import wrap_angle
 from hinav.core.lidar import Lidar, Scan
 from hinav.core.observation import Observation
@@ -179,14 +181,7 @@ class Simulator:
     # ------------------------------------------------------------------ physics
     def _physics_step(self, cmd: FloatArray) -> None:
         dt = self.settings.dt
-        lim = self.robot.limits
-        v, w = self.velocity
-        dv = cmd[0] - v
-        speeding_up = abs(cmd[0]) > abs(v) and np.sign(cmd[0]) * np.sign(v) >= 0
-        a = lim.max_accel if speeding_up else lim.braking
-        v = v + float(np.clip(dv, -a * dt, a * dt))
-        w = w + float(np.clip(cmd[1] - w, -lim.max_yaw_accel * dt, lim.max_yaw_accel * dt))
-        self.velocity = self.robot.model.saturate(np.array([v, w]))
+        self.velocity = drive_response(self.robot.model, self.velocity, cmd, dt)
         slip = self.faults.motion_scale  # the body moves less than the wheels turn
         motion = self.velocity if slip == 1.0 else slip * self.velocity
         before = self.pose
