@@ -12,6 +12,7 @@ from hinav._types import FloatArray
 from hinav.core.models import Robot
 from hinav.core.observation import Observation
 from hinav.core.path import Path
+from hinav.interfaces.movers import MovingObstacles
 
 
 class Mode(StrEnum):
@@ -97,6 +98,10 @@ class PlanningLayer(Protocol):
     def reset(self, global_path: Path) -> None: ...
 
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput: ...
+
+    def moving_obstacles(self) -> MovingObstacles | None:
+        """The moving obstacles it tracks (updated as it plans), or ``None``."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,10 @@ class GlobalOnly:
         assert self._ref is not None, "reset() first"
         return PlanOutput(mode=Mode.NOMINAL, reference=self._ref, trace={} if trace else None)
 
+    def moving_obstacles(self) -> None:
+        """No moving obstacles are tracked here."""
+        return None
+
 
 @PLANNERS.register("none", help="No local planning: track the global path only")
 def make_global_only(params: dict[str, Any], context: StackContext) -> GlobalOnly:

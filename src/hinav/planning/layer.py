@@ -127,6 +127,10 @@ class HierarchicalPlanner:
         self._approach_at = -np.inf  # when the last approach path was made [s]
         self._anchor: FloatArray | None = None  # the pose progress is measured from
 
+    def moving_obstacles(self) -> MovingObstacleTracker | None:
+        """The moving-obstacle tracker, when the layer tracks moving obstacles."""
+        return self.movers if self.config.track_moving else None
+
     def _unmapped(self, view: ObstacleView) -> FloatArray:
         """The scan points not explained by the prior map (``tracking.prior_margin``)."""
         margin = self.config.tracking.prior_margin
