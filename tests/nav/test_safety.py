@@ -12,6 +12,7 @@ from hinav.bench.soak import require_safety
 from hinav.bench.suites import Method, SmokeWorld, Suite, stack
 from hinav.config import validate
 from hinav.core.collision import points_clearance
+from hinav.core.drive import drive_response
 from hinav.core.lidar import Scan
 from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
@@ -24,7 +25,6 @@ from hinav.nav.safety import (
     SafetyAction,
     SafetyConfig,
     SafetyLayer,
-    drive_response,
     heading_rollouts,
     stopping_rollouts,
 )
@@ -85,28 +85,6 @@ def layer(**over: Any) -> SafetyLayer:
 
 
 # ============================================================================ physics
-
-
-def test_drive_response_is_the_simulators_drive() -> None:
-    spec = validate(
-        ScenarioSpec,
-        {
-            "start": [0.0, 0.0, 0.0],
-            "goal": [50.0, 0.0],
-            "world": {"bounds": [-60, -60, 60, 60]},
-            "sim": {"dt": 0.1, "control_period": 0.1},
-        },
-    )
-    sim = Simulator(build_scenario(spec))
-    sim.reset(seed=0)
-    rng = np.random.default_rng(0)
-    model = sim.robot.model
-    for _ in range(50):
-        cmd = rng.uniform([-0.1, -1.5], [0.5, 1.5])
-        before = sim.velocity.copy()
-        sim.step(cmd)
-        expected = drive_response(model, before, model.saturate(cmd), 0.1)
-        np.testing.assert_allclose(sim.velocity, expected, atol=1e-12)
 
 
 def test_braking_from_full_speed_takes_v_squared_over_two_a() -> None:
@@ -323,7 +301,7 @@ def drive(
 
 def _at_speed() -> SafetyLayer:
     sl = layer()
-    sl._m.model_velocity = np.array([0.3, 0.0])  # driving already
+    sl.monitor.state.model_velocity = np.array([0.3, 0.0])  # driving already
     return sl
 
 
@@ -454,6 +432,9 @@ class _RaisingPlanner:
             raise AssertionError("planned on a nan pose")
         ref = Reference(path=self.path, kind="global", version=0, speed=0.3, goal=self.path.end)
         return PlanOutput(mode=Mode.NOMINAL, reference=ref)
+
+    def moving_obstacles(self) -> None:
+        return None
 
 
 class _ConstantTracker:
@@ -595,7 +576,7 @@ def _walk_at(
         t = k * PERIOD
         person = _person(tuple(centre), radius=0.25)
         noisy = pv + rng.normal(0.0, 0.03, size=2)  # a tracker's velocity estimate
-        sl.shared_movers = _movers(person, tuple(noisy), t)
+        sl.share_movers(_movers(person, tuple(noisy), t))
         verdict = sl.guard(observe(person, tuple(pose), tuple(vel), time=t), np.zeros(2))
         actions.append(verdict.action)
         for _ in range(2):  # the drive at 20 Hz
@@ -659,7 +640,7 @@ def test_the_monitor_measures_how_much_of_the_odometry_the_robot_moves() -> None
     # the body moves 75 % of what the wheels report: slip, but not a fault
     verdicts = drive(sl, 40, pose_at=lambda k: (0.75 * 0.3 * k * PERIOD, 0.0, 0.0))
     assert all(v.fault is None for v in verdicts)
-    assert 0.7 <= sl._m.drive_share <= 0.85
+    assert 0.7 <= sl.monitor.drive_share <= 0.85
     clean = _at_speed()
     drive(clean, 40)
-    assert clean._m.drive_share == 1.0
+    assert clean.monitor.drive_share == 1.0

@@ -10,7 +10,9 @@ Each control cycle (SPEC section 0):
    checks the tracker's command over its stopping distance and slows or stops it, and
    monitors the inputs for faults. Once it reports a fault (:attr:`CycleResult.fault`)
    every command is a stop; an observation whose pose or velocity is not finite is never
-   handed to the planner or the tracker.
+   handed to the planner or the tracker. The navigator shares the planning layer's
+   moving obstacles (:meth:`~hinav.interfaces.types.PlanningLayer.moving_obstacles`)
+   with the safety layer, which otherwise tracks its own.
 
 The navigator is pure computation: it never touches the simulator.
 """
@@ -91,6 +93,9 @@ class Navigator:
         self.planner.reset(self.global_path)
         self.tracker.reset()
         if self.safety is not None:
+            movers = self.planner.moving_obstacles()
+            if movers is not None:  # the planner's tracker, updated as it plans
+                self.safety.share_movers(movers)
             self.safety.reset()
         self._last_plan: PlanOutput | None = None
 

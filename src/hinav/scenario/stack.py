@@ -144,5 +144,5 @@ def build_navigator(
         if exc.source is not None or scenario.source is None or not from_file:
             raise
         raise InputError(exc.reason, source=scenario.source, field=exc.field) from None
-    safety = make_safety(scenario.spec.safety, context, layer)
+    safety = make_safety(scenario.spec.safety, context)
     return Navigator(layer, tracker, path, safety=safety)

@@ -1,0 +1,110 @@
+"""What the safety layer checks against: the scan's points and the moving obstacles.
+
+* The latest scan's points in the world frame, within a reach of the robot; isolated
+  points with no neighbour within ``neighbor_radius`` are ignored (a lone phantom return
+  is not an obstacle, while any real obstacle within stopping range is hit by several
+  beams).
+* The known moving obstacles: the planning layer's moving-cluster tracks (shared through
+  :meth:`~hinav.interfaces.types.PlanningLayer.moving_obstacles`), or the safety layer's
+  own :class:`~hinav.planning.tracking.MovingObstacleTracker` when the planner tracks
+  none (:class:`MoverSource`). Each track's points are moved along its velocity to the
+  time of a prediction (the current points stay in the scan too, so a person who stops
+  is still avoided).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from hinav._types import FloatArray
+from hinav.core.observation import Observation
+from hinav.interfaces.movers import MovingObstacles
+from hinav.nav.safety.config import SafetyConfig
+from hinav.planning.tracking import MovingObstacleTracker
+
+
+def static_points(obs: Observation, reach: float, config: SafetyConfig) -> FloatArray:
+    """Scan points ``(P, 2)`` [m] within ``reach`` [m] of the robot, without isolated ones
+    (``config.neighbor_radius``, ``config.min_neighbors``)."""
+    with np.errstate(invalid="ignore"):
+        pts = obs.scan.points()
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if not len(pts):
+        return pts
+    cfg = config
+    d = np.hypot(pts[:, 0] - obs.pose[0], pts[:, 1] - obs.pose[1])
+    inside = d <= reach + cfg.neighbor_radius
+    near, d = pts[inside], d[inside]
+    if cfg.min_neighbors > 0 and len(near):
+        k = cfg.min_neighbors + 1
+        if len(near) < k:
+            return np.zeros((0, 2))
+        dist, _ = cKDTree(near).query(near, k=k)
+        keep = np.asarray(dist).reshape(len(near), k)[:, -1] <= cfg.neighbor_radius
+        near, d = near[keep], d[keep]
+    return np.asarray(near[d <= reach], dtype=float)
+
+
+def moving_points(
+    movers: MovingObstacles | None, obs: Observation, reach: float, duration: float
+) -> tuple[FloatArray, FloatArray]:
+    """Points ``(M, 2)`` [m] now and velocities ``(M, 2)`` [m/s] of the moving obstacles
+    that can come within ``reach`` [m] of the robot within ``duration`` [s]."""
+    if movers is None:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    pts: list[FloatArray] = []
+    vels: list[FloatArray] = []
+    for track in movers.moving():
+        vel = np.asarray(track.velocity, dtype=float)
+        p = np.asarray(track.points, dtype=float) + vel * max(obs.time - track.seen_at, 0.0)
+        d = np.hypot(p[:, 0] - obs.pose[0], p[:, 1] - obs.pose[1])
+        if np.min(d, initial=np.inf) > reach + float(np.hypot(*vel)) * duration:
+            continue
+        pts.append(p)
+        vels.append(np.broadcast_to(vel, p.shape))
+    if not pts:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    return np.vstack(pts), np.vstack(vels)
+
+
+class MoverSource:
+    """The moving obstacles the safety layer checks: shared, or its own tracker.
+
+    Args:
+        config: ``track_moving`` (off: no moving obstacles) and ``tracking`` (the own
+            tracker's parameters).
+        shared: The planning layer's tracker (updated by the planner each cycle), or
+            ``None`` to run an own one on the scans.
+    """
+
+    def __init__(self, config: SafetyConfig, shared: MovingObstacles | None = None) -> None:
+        self.track_moving = bool(config.track_moving)
+        self.shared = shared
+        """The planning layer's moving obstacles, read as they are; ``None``: the own ones."""
+        self.own = MovingObstacleTracker(config.tracking) if config.track_moving else None
+        self._own_time = -math.inf
+
+    def reset(self) -> None:
+        self._own_time = -math.inf
+        if self.own is not None:
+            self.own.reset()
+
+    def current(self, obs: Observation) -> MovingObstacles | None:
+        """The moving obstacles at ``obs`` (the own tracker takes in a new scan first)."""
+        if not self.track_moving:
+            return None
+        if self.shared is not None:
+            return self.shared
+        own = self.own
+        assert own is not None
+        scan = obs.scan
+        if scan.time > self._own_time and np.all(np.isfinite(scan.sensor_pose)):
+            self._own_time = scan.time
+            own.update(scan.points(), scan.time, scan.sensor_pose[:2], scan.range_max)
+        return own
+
+
+__all__ = ["MoverSource", "moving_points", "static_points"]
