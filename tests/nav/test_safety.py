@@ -414,6 +414,21 @@ def test_the_safety_layer_is_on_by_default_and_can_be_turned_off() -> None:
     assert nav.describe()["safety"] == "safety"
 
 
+def test_the_navigator_shares_the_planners_moving_obstacles_with_the_safety_layer() -> None:
+    nav = build_navigator(build_scenario(small()), planner="improved-dwa")
+    movers = nav.planner.moving_obstacles()
+    assert isinstance(movers, MovingObstacleTracker)
+    assert isinstance(nav.safety, SafetyLayer) and nav.safety.movers.shared is movers
+    off = build_navigator(
+        build_scenario(small()), planner="improved-dwa", planner_params={"track_moving": False}
+    )
+    assert off.planner.moving_obstacles() is None
+    assert off.safety is not None and off.safety.movers.shared is None  # its own tracker
+    bare = build_navigator(build_scenario(small()), planner="none")
+    assert bare.planner.moving_obstacles() is None
+    assert bare.safety is not None and bare.safety.movers.shared is None
+
+
 def test_safety_section_is_validated_with_its_path() -> None:
     with pytest.raises(InputError, match=r"safety\.stop_margin"):
         validate(ScenarioSpec, small().model_dump() | {"safety": {"stop_margin": -1.0}})
