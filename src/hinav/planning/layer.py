@@ -145,6 +145,10 @@ class HierarchicalPlanner:
     def mode(self) -> Mode:
         return self.memory.state.mode
 
+    def moving_obstacles(self) -> MovingObstacleTracker | None:
+        """The moving-obstacle tracker, when the layer tracks moving obstacles."""
+        return self.movers if self.config.track_moving else None
+
     def _unmapped(self, view: ObstacleView) -> FloatArray:
         """The scan points not explained by the prior map (``tracking.prior_margin``)."""
         margin = self.config.tracking.prior_margin
