@@ -47,7 +47,6 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
@@ -56,25 +55,10 @@ from hinav._types import FloatArray
 from hinav.control.mpc.adaptive import control_horizon
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Bicycle, Unicycle
+from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
 from hinav.registry import Registry
 
 _FEASIBILITY_TOL = 1e-4  # largest constraint violation a backend may return [SI units]
-
-
-class SolveStatus(StrEnum):
-    """Outcome of one MPC solve; the value is the readable name used in logs."""
-
-    SUCCESS = "success"
-    MAX_ITER = "max_iter"
-    INFEASIBLE = "infeasible"
-    DEADLINE = "deadline"
-    NONFINITE = "nonfinite"
-    ERROR = "error"
-
-    @property
-    def ok(self) -> bool:
-        """Whether the solution may be applied."""
-        return self is SolveStatus.SUCCESS
 
 
 @dataclass(frozen=True)

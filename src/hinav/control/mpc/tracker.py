@@ -339,7 +339,7 @@ class MPCTracker:
             command = stop_command(self.problem, prev)
             self._last_command = command
             self._plan = None
-            info["solver_status"] = "skipped"
+            info["solver_status"] = SolveStatus.SKIPPED.value
             info["fallback"] = "stop"
             return TrackerOutput(command=command, info=info, prediction=None)
         try:
