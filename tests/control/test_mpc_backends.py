@@ -182,3 +182,19 @@ def test_registry_and_option_validation() -> None:
         MPC_BACKENDS.get("osqp")(pb, {"linearization": "magic"}, None)
     ipopt = MPC_BACKENDS.get("casadi")(pb, {"solver": "ipopt"}, 50.0)
     assert ipopt.constructions == 1
+
+
+def test_osqp_reads_its_qp_off_the_problem_functions() -> None:
+    """P is the costs' Hessians (2 Q, 2 R); constraint rows are the functions' Jacobians."""
+    pb = MPCProblem(
+        model=Bicycle(), state_weights=(0.8, 0.5, 0.3), input_weights=(0.2, 0.1), np_min=6, np_max=6
+    )
+    be = OSQPBackend(pb)
+    nc = pb.control_horizon(6)
+    weights = np.concatenate([np.tile(pb.state_weights, 6), np.tile(pb.input_weights, nc)])
+    np.testing.assert_array_equal(be._qps[6].hessian, 2.0 * weights)
+    k = pb.steer_slope
+    assert be._steering is not None and k is not None
+    np.testing.assert_array_equal(be._steering.jacobians[0], [[-k, 1.0], [-k, -1.0]])
+    np.testing.assert_array_equal(be._rate.jacobians[0], np.eye(2))
+    np.testing.assert_array_equal(be._rate.jacobians[1], -np.eye(2))

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from hinav.control.mpc.problem import MPCProblem, hold_inputs, unwrap_headings
+from hinav.control.mpc.problem import SolveStatus as MPCSolveStatus
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Bicycle, RobotLimits, Unicycle
+from hinav.interfaces.control import SolveStatus
 
 LIMITS = RobotLimits(max_speed=0.3, max_yaw_rate=1.0, max_accel=0.5, max_decel=0.8)
 
@@ -118,3 +120,67 @@ def test_predict_holds_the_last_input() -> None:
     states = pb.predict(np.zeros(3), np.array([[0.2, 0.0], [0.3, 0.0]]), 4)
     assert states.shape == (5, 3)
     np.testing.assert_allclose(states[:, 0], [0.0, 0.02, 0.05, 0.08, 0.11])
+
+
+def test_solve_status_lists_every_logged_value_and_which_ones_failed() -> None:
+    assert MPCSolveStatus is SolveStatus  # the old import path still works
+    assert SolveStatus("skipped") is SolveStatus.SKIPPED
+    assert {s.value for s in SolveStatus.failures()} == {
+        "error",
+        "max_iter",
+        "infeasible",
+        "deadline",
+        "nonfinite",
+    }
+    assert all(s.failed == (s in SolveStatus.failures()) for s in SolveStatus)
+    assert SolveStatus.SUCCESS.ok and not SolveStatus.SUCCESS.failed
+    assert not SolveStatus.SKIPPED.ok and not SolveStatus.SKIPPED.failed
+
+
+@pytest.mark.parametrize("model", [Unicycle(limits=LIMITS), Bicycle(limits=LIMITS)])
+def test_named_functions_are_the_problem(model: Unicycle) -> None:
+    """The CasADi functions the backends transcribe agree with the numeric description."""
+    pb = MPCProblem(model=model, state_weights=(0.8, 0.5, 0.3), input_weights=(0.2, 0.1))
+    fn = pb.functions
+    assert pb.functions is fn  # built once
+    names = {"dynamics", "state_cost", "input_cost", "input_box", "rate"}
+    got = {fn.dynamics, fn.state_cost, fn.input_cost, fn.input_box.function, fn.rate.function}
+    assert {f.name() for f in got} == names
+    rng = np.random.default_rng(4)
+    np_, nc = 8, 3
+    u = rng.uniform([0.0, -1.0], [0.3, 1.0], size=(nc, 2))
+    state = rng.normal(size=3)
+    states = pb.predict(state, u, np_)
+    held = hold_inputs(u, np_)
+    for i in range(np_):  # dynamics is the model's exact-arc step
+        step = np.asarray(fn.dynamics(states[i], held[i])).reshape(-1)
+        np.testing.assert_allclose(step, states[i + 1], rtol=0, atol=1e-12)
+    x_ref = states[1:] + rng.normal(0.0, 0.1, size=(np_, 3))
+    u_ref = rng.uniform([0.0, -1.0], [0.3, 1.0], size=(np_, 2))
+    total = 0.0
+    for i in range(np_):
+        l_i, r_i = fn.state_cost(states[i + 1], x_ref[i])
+        assert float(l_i) == pytest.approx(float(np.sum(np.asarray(r_i) ** 2)), rel=1e-12)
+        total += float(l_i)
+    for i in range(nc):
+        l_i, r_i = fn.input_cost(u[i], u_ref[i])
+        assert float(l_i) == pytest.approx(float(np.sum(np.asarray(r_i) ** 2)), rel=1e-12)
+        total += float(l_i)
+    assert pb.cost(states, u, x_ref, u_ref) == pytest.approx(total, rel=1e-12)
+    # constraints: within bounds exactly when the numeric violation is zero
+    prev = pb.feasible_input(np.array([0.1, 0.0]))
+    ok = pb.project_inputs(u, prev)
+    rows = [np.asarray(fn.input_box.function(ok[0])).reshape(-1)]
+    rows.append(np.asarray(fn.rate.function(ok[0], prev)).reshape(-1))
+    lows, highs = [fn.input_box.lower, fn.rate.lower], [fn.input_box.upper, fn.rate.upper]
+    if fn.steering is not None:
+        assert fn.steering.function.name() == "steering"
+        rows.append(np.asarray(fn.steering.function(ok[0])).reshape(-1))
+        lows.append(fn.steering.lower)
+        highs.append(fn.steering.upper)
+    else:
+        assert pb.steer_slope is None
+    for value, lo, hi in zip(rows, lows, highs, strict=True):
+        assert np.all(value >= lo - 1e-12) and np.all(value <= hi + 1e-12)
+    bad = np.array([pb.u_upper[0] + 0.1, 0.0])
+    assert np.any(np.asarray(fn.input_box.function(bad)).reshape(-1) > fn.input_box.upper)

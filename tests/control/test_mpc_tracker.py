@@ -14,6 +14,7 @@ from hinav.core.models import Bicycle, Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.errors import InputError
+from hinav.interfaces.control import SolveStatus
 from hinav.interfaces.registry import CONTROLLERS
 from hinav.interfaces.types import Reference, StackContext
 
@@ -251,3 +252,21 @@ def test_bicycle_stop_keeps_the_steering_limit() -> None:
         assert pb.violation(nxt[None], u) <= 1e-12
         u = nxt
     np.testing.assert_allclose(u, 0.0)
+
+
+def test_every_logged_solver_status_is_a_member() -> None:
+    """``info["solver_status"]`` stays a plain string at the log edge, always a member's value."""
+    path = straight()
+    tracker = make_mpc({}, context(path))
+    pose = np.array([0.0, 0.0, 0.0])
+    out = tracker.track(observe(pose, np.zeros(2)), reference(path))
+    assert out.info["solver_status"] == "success"
+    stop = Reference(path=path, kind="global", version=0, speed=0.0, goal=path.end)
+    out = tracker.track(observe(pose, np.zeros(2)), stop)
+    assert out.info["solver_status"] == "skipped" and out.info["fallback"] == "stop"
+    assert SolveStatus(out.info["solver_status"]) is SolveStatus.SKIPPED
+    assert not SolveStatus.SKIPPED.failed
+    tracker.fail_next(1)
+    out = tracker.track(observe(pose, np.zeros(2)), reference(path))
+    assert type(out.info["solver_status"]) is str
+    assert SolveStatus(out.info["solver_status"]).failed

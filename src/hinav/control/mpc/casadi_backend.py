@@ -1,51 +1,49 @@
 """CasADi NLP backend of the tracking MPC (SPEC section 3.1; the paper solves with CasADi).
 
-The nonlinear problem of :mod:`hinav.control.mpc.problem` is written once per prediction
-horizon with symbolic parameters ``p = (eta_0, eta_r, u_r, u_prev)`` and handed to a CasADi
-``nlpsol``; every cycle only the numbers change (``solver(x0=guess, p=..., lbx=...)``).
+The problem's named functions (:attr:`~hinav.control.mpc.problem.MPCProblem.functions`:
+dynamics, state and input costs, input box, rate and steering constraints) are transcribed
+once per prediction horizon, with symbolic parameters ``p = (eta_0, eta_r, u_r, u_prev)``,
+and handed to a CasADi ``nlpsol``; every cycle only the numbers change
+(``solver(x0=guess, p=..., lbx=...)``). The functions are ``SX``, so calling them on the
+backend's symbols inlines them: nothing of the problem is written here.
 
-**One solver per horizon.** The adaptive MPC changes Np (and with it Nc) every cycle. We
-prebuild one solver for each Np in ``[Np_min, Np_max]`` at construction (16 solvers for
-5..20, under 10 ms each: 0.13 s in all) rather than one longest-horizon problem with
-masked stages: a masked problem would always pay for Np_max stages and Nc_max decision
-variables, which throws away the computational saving the paper claims for short horizons
-(section 4.2, Fig. 15b; we measure a 15 % lower median solve time for the adaptive MPC
-than for the Np = 10 standard one), and masking the *hold* of the controls beyond a
-variable Nc would need extra parameters in every stage. :attr:`CasadiBackend.constructions`
-counts the solver constructions, so a test can assert that a varying horizon never
-rebuilds one.
+**One solver per horizon.** The adaptive MPC changes Np (and with it Nc) every cycle. One
+solver is prebuilt for each Np in ``[Np_min, Np_max]`` at construction rather than one
+longest-horizon problem with masked stages: a masked problem would always pay for Np_max
+stages and Nc_max decision variables, which throws away the computational saving the
+paper claims for short horizons (section 4.2, Fig. 15b), and masking the *hold* of the
+controls beyond a variable Nc would need extra parameters in every stage.
+:attr:`CasadiBackend.constructions` counts the solver constructions, so a test can assert
+that a varying horizon never rebuilds one.
 
 **Formulations.** ``sqpmethod`` and ``ipopt`` use *single shooting*: the decision
 variables are only the Nc controls, the states are expressions of them (the roll-out of
-the exact-arc model), which makes a dense NLP with ``2 Nc <= 40`` variables and linear
-constraints (rates, steering). Its cost is a sum of squares, so the Gauss-Newton Hessian
-``2 J_r^T J_r`` (``hessian: gauss-newton``, passed as ``hess_lag``; the constraints are
-linear, so the Lagrangian has no other curvature) is positive definite and every QP
-subproblem strictly convex. ``fatrop`` needs the stage structure of an optimal control
-problem, so it gets *multiple shooting* with the augmented state ``z = (x, y, yaw, v_prev,
-omega_prev)``: stages ``k < Nc`` carry a control, later stages hold ``z``'s copy of it
-(``nu = 0``), which keeps the decision controls at Nc and makes the rate bound a stage
-constraint (per stage the gap-closing rows come first, as fatrop's detection requires).
+``dynamics``), which makes a dense NLP with ``2 Nc`` variables and linear constraints
+(rates, steering). Its cost is a sum of squares (the costs' residual outputs), so the
+Gauss-Newton Hessian ``2 J_r^T J_r`` (``hessian: gauss-newton``, passed as ``hess_lag``;
+the constraints are linear, so the Lagrangian has no other curvature) is positive
+definite (the input residuals alone make it so, R > 0) and every QP subproblem strictly
+convex.
+``fatrop`` needs the stage structure of an optimal control problem, so it gets *multiple
+shooting* with the augmented state ``z = (x, y, yaw, v_prev, omega_prev)``: stages
+``k < Nc`` carry a control, later stages hold ``z``'s copy of it (``nu = 0``), which keeps
+the decision controls at Nc and makes the rate bound a stage constraint (per stage the
+gap-closing rows come first, as fatrop's detection requires).
 
-**Solver choice (measured by :mod:`hinav.bench.perf_mpc` on this 2-core machine).** Median
-solve time (the whole :meth:`~BackendBase.solve` call) at Np = 5 / 10 / 20:
-sqpmethod + DAQP 0.29 / 0.33 / 0.50 ms, sqpmethod + qrqp 0.29 / 0.34 / 0.58 ms,
-fatrop 0.60 / 0.75 / 1.10 ms, ipopt 1.8 / 2.1 / 2.7 ms (a naive ``Opti`` rebuilt per call:
-14 / 30 / 74 ms). qrqp is as fast but not robust: with random previous inputs (so that
-rate bounds are active at several stages) 1-4 % of its solves stop at an infeasible iterate
-(singular active-set KKT systems), against 0 of 3,600 for DAQP. The exact Hessian is
-0.1 ms faster at Np = 20 but is indefinite far from the path: with 1 m / 3 rad
-perturbations 75 of 200 solves stopped more than 1 % above IPOPT's optimum, against 0 with
-Gauss-Newton (0.05-1 m, 0.1-3 rad perturbations, 1,200 problems). Default: ``sqpmethod`` +
-``daqp`` + Gauss-Newton. ``ipopt`` stays selectable and is the only one with a built-in
-time limit (``max_cpu_time``); for every solver the solving thread's CPU time is measured
-and a miss is flagged (CPU, not wall-clock, time keeps episodes reproducible on a loaded
-machine). CasADi's JIT (``jit: true``, gcc ``-O2``) cut the Np = 20 median of the SQP core
-from 0.29 to 0.22 ms but costs about 3 s of compilation per horizon (50 s for all 16), so
-it is off by default. SQP often ends with "Search_Direction_Becomes_Too_Small" rather than
-"Solve_Succeeded" (the step vanishes before the dual tolerance is met); with Gauss-Newton
-those points were within 1 % of IPOPT's optimum in every case measured, so the status
-counts as success when the iterate is feasible (the base class checks every bound).
+**Solvers.** Default: ``sqpmethod`` with ``daqp`` for the QP subproblems and the
+Gauss-Newton Hessian. The exact Hessian is indefinite far from the path, where SQP can
+then stop well above the optimum; ``qrqp`` can stop at an infeasible iterate when rate
+bounds are active at several stages (singular active-set KKT systems), DAQP does not.
+``ipopt`` stays selectable and is the only one with a built-in time limit
+(``max_cpu_time``); for every solver the solving thread's CPU time is measured and a miss
+is flagged (CPU, not wall-clock, time keeps episodes reproducible on a loaded machine).
+``jit: true`` compiles the NLP functions with gcc: faster solves for seconds of
+compilation per horizon, so it is off by default. Solve times of the options are measured
+by :mod:`hinav.bench.perf_mpc`. SQP often ends with "Search_Direction_Becomes_Too_Small"
+rather than "Solve_Succeeded" (the step vanishes before the dual tolerance is met); with
+Gauss-Newton their cost is within 0.1 % of IPOPT's optimum (asserted by
+``tests/control/test_mpc_backends.py``), so the status counts as success when the iterate
+is feasible (the base class checks every bound).
 """
 
 from __future__ import annotations
@@ -112,8 +110,8 @@ _IPOPT_STATUS = {
     "Maximum_CpuTime_Exceeded": SolveStatus.DEADLINE,
     "Infeasible_Problem_Detected": SolveStatus.INFEASIBLE,
     "Invalid_Number_Detected": SolveStatus.NONFINITE,
-    # sqpmethod: the step vanished before the KKT test passed; with Gauss-Newton measured
-    # within 1 % of IPOPT's cost (module docstring). The base class checks feasibility.
+    # sqpmethod: the step vanished before the KKT test passed; with Gauss-Newton such points
+    # are at IPOPT's optimum (module docstring). The base class checks feasibility.
     "Search_Direction_Becomes_Too_Small": SolveStatus.SUCCESS,
 }
 
@@ -140,7 +138,7 @@ class CasadiBackend(BackendBase):
 
     Args:
         problem: The problem description.
-        options: Solver options (default: sqpmethod + qrqp).
+        options: Solver options (default: sqpmethod + DAQP, Gauss-Newton Hessian).
         deadline_ms: CPU-time budget of a solve [ms]: IPOPT's ``max_cpu_time``; for every
             solver the solving thread's CPU time is measured and a miss is flagged as
             :attr:`SolveStatus.DEADLINE` (:class:`~hinav.control.mpc.problem.BackendBase`).
@@ -156,15 +154,6 @@ class CasadiBackend(BackendBase):
     ) -> None:
         super().__init__(problem, deadline_ms)
         self.options = options or CasadiOptions()
-        x = ca.SX.sym("x", 3)
-        u = ca.SX.sym("u", 2)
-        self.step = ca.Function(
-            "step",
-            [x, u],
-            [problem.model.casadi_step(x, u, problem.period)],
-            ["x", "u"],
-            ["x_next"],
-        )
         self._solvers: dict[int, _Built] = {}
         for np_ in problem.horizons:
             self._solvers[np_] = self._build(np_)
@@ -233,34 +222,34 @@ class CasadiBackend(BackendBase):
 
     def _build_single_shooting(self, np_: int) -> _Built:
         pb = self.problem
+        fn = pb.functions
         nc = pb.control_horizon(np_)
         x0, x_ref, u_ref, u_prev, p = self._parameters(np_)
         U = ca.SX.sym("U", 2, nc)
-        Q, R = ca.DM(pb.q_matrix), ca.DM(pb.r_matrix)
 
         cost = 0
         residuals = []
         x = x0
         for i in range(np_):
-            x = self.step(x, U[:, min(i, nc - 1)])  # controls beyond Nc are held
-            e = x - x_ref[:, i]
-            cost += ca.bilin(Q, e, e)
-            residuals.append(np.sqrt(pb.state_weights) * e)
+            x = fn.dynamics(x, U[:, min(i, nc - 1)])  # controls beyond Nc are held
+            stage, residual = fn.state_cost(x, x_ref[:, i])
+            cost += stage
+            residuals.append(residual)
         for i in range(nc):
-            du = U[:, i] - u_ref[:, i]
-            cost += ca.bilin(R, du, du)
-            residuals.append(np.sqrt(pb.input_weights) * du)
+            stage, residual = fn.input_cost(U[:, i], u_ref[:, i])
+            cost += stage
+            residuals.append(residual)
 
-        rates = [U[:, 0] - u_prev] + [U[:, i] - U[:, i - 1] for i in range(1, nc)]
-        g = [ca.vertcat(*rates)]
-        lbg = [np.tile(pb.du_lower, nc)]
-        ubg = [np.tile(pb.du_upper, nc)]
-        k = pb.steer_slope
-        if k is not None:  # |omega| <= k v as two linear rows per control
-            v, w = U[0, :].T, U[1, :].T
-            g.append(ca.vertcat(w - k * v, -w - k * v))
-            lbg.append(np.full(2 * nc, -np.inf))
-            ubg.append(np.zeros(2 * nc))
+        previous = [u_prev] + [U[:, i - 1] for i in range(1, nc)]
+        g = [ca.vertcat(*[fn.rate.function(U[:, i], previous[i]) for i in range(nc)])]
+        lbg = [np.tile(fn.rate.lower, nc)]
+        ubg = [np.tile(fn.rate.upper, nc)]
+        if fn.steering is not None:  # grouped by row: every control's first row, then second
+            h = [fn.steering.function(U[:, i]) for i in range(nc)]
+            for row in range(h[0].shape[0]):
+                g.append(ca.vertcat(*[h_i[row] for h_i in h]))
+                lbg.append(np.full(nc, fn.steering.lower[row]))
+                ubg.append(np.full(nc, fn.steering.upper[row]))
 
         nlp = {"x": ca.vec(U), "p": p, "f": cost, "g": ca.vertcat(*g)}
         opts = self._solver_options()
@@ -270,8 +259,8 @@ class CasadiBackend(BackendBase):
         return _Built(
             solver=solver,
             nc=nc,
-            lbx=np.tile(pb.u_lower, nc),
-            ubx=np.tile(pb.u_upper, nc),
+            lbx=np.tile(fn.input_box.lower, nc),
+            ubx=np.tile(fn.input_box.upper, nc),
             lbg=np.concatenate(lbg),
             ubg=np.concatenate(ubg),
             u_index=np.arange(2 * nc).reshape(nc, 2),
@@ -296,10 +285,9 @@ class CasadiBackend(BackendBase):
     def _build_multiple_shooting(self, np_: int) -> _Built:
         """Stage-structured NLP for fatrop: per stage, gap-closing rows come first."""
         pb = self.problem
+        fn = pb.functions
         nc = pb.control_horizon(np_)
         x0, x_ref, u_ref, u_prev, p = self._parameters(np_)
-        Q, R = ca.DM(pb.q_matrix), ca.DM(pb.r_matrix)
-        k_steer = pb.steer_slope
         Z = [ca.SX.sym(f"z{k}", 5) for k in range(np_ + 1)]  # (x, y, yaw, v_prev, w_prev)
         U = [ca.SX.sym(f"u{k}", 2) for k in range(nc)]
 
@@ -326,34 +314,28 @@ class CasadiBackend(BackendBase):
             ubx.extend([math.inf] * 5)
             offset += 5
             if k > 0:
-                e = Z[k][:3] - x_ref[:, k - 1]
-                cost += ca.bilin(Q, e, e)
+                cost += fn.state_cost(Z[k][:3], x_ref[:, k - 1])[0]
             if k < nc:
                 w.append(U[k])
-                lbx.extend(pb.u_lower.tolist())
-                ubx.extend(pb.u_upper.tolist())
+                lbx.extend(fn.input_box.lower.tolist())
+                ubx.extend(fn.input_box.upper.tolist())
                 u_index[k] = (offset, offset + 1)
                 offset += 2
-                du = U[k] - u_ref[:, k]
-                cost += ca.bilin(R, du, du)
+                cost += fn.input_cost(U[k], u_ref[:, k])[0]
                 u_k = U[k]
             else:
                 u_k = Z[k][3:]  # held
             if k < np_:
-                z_next = ca.vertcat(self.step(Z[k][:3], u_k), u_k)
+                z_next = ca.vertcat(fn.dynamics(Z[k][:3], u_k), u_k)
                 rows(Z[k + 1] - z_next, [0.0] * 5, [0.0] * 5, True)
             if k == 0:
                 rows(Z[0] - ca.vertcat(x0, u_prev), [0.0] * 5, [0.0] * 5, True)
             if k < nc:
-                rows(U[k] - Z[k][3:], pb.du_lower.tolist(), pb.du_upper.tolist(), False)
-                if k_steer is not None:
-                    v, om = U[k][0], U[k][1]
-                    rows(
-                        ca.vertcat(om - k_steer * v, -om - k_steer * v),
-                        [-math.inf] * 2,
-                        [0.0] * 2,
-                        False,
-                    )
+                rate = fn.rate
+                rows(rate.function(U[k], Z[k][3:]), rate.lower.tolist(), rate.upper.tolist(), False)
+                if fn.steering is not None:
+                    st = fn.steering
+                    rows(st.function(U[k]), st.lower.tolist(), st.upper.tolist(), False)
 
         nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*g)}
         opts = self._solver_options()
@@ -418,7 +400,7 @@ class CasadiBackend(BackendBase):
         )
 
 
-@MPC_BACKENDS.register("casadi", help="CasADi NLP (sqpmethod+qrqp default; ipopt, fatrop)")
+@MPC_BACKENDS.register("casadi", help="CasADi NLP (sqpmethod+daqp default; ipopt, fatrop)")
 def make_casadi_backend(
     problem: MPCProblem, options: Mapping[str, Any], deadline_ms: float | None
 ) -> CasadiBackend:

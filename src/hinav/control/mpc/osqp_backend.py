@@ -1,7 +1,9 @@
 """OSQP linear time-varying (LTV) backend of the tracking MPC: the fast option.
 
-Every cycle the exact-arc model is linearised along a trajectory ``(eta_bar_k, u_bar_k)``
-(the reference by default, or the roll-out of the warm start),
+It transcribes the problem's named functions
+(:attr:`~hinav.control.mpc.problem.MPCProblem.functions`) numerically. Every cycle
+``dynamics`` is linearised along a trajectory ``(eta_bar_k, u_bar_k)`` (the reference by
+default, or the roll-out of the warm start),
 
     eta_{k+1} ~ f(eta_bar_k, u_bar_k) + A_k (eta_k - eta_bar_k) + B_k (u_k - u_bar_k),
 
@@ -10,13 +12,16 @@ as variables, so the matrices stay sparse and the sparsity never changes):
 
     min 1/2 z^T P z + q^T z   s.t.  l <= A z <= u
 
-with ``P = blkdiag(2Q, ..., 2R, ...)`` and ``q = -(2 Q eta_r, ..., 2 R u_r, ...)``; the
+with ``P = blkdiag(H_eta, ..., H_u, ...)`` the Hessians of ``state_cost`` and
+``input_cost`` (``2 Q`` and ``2 R``; the backend requires them constant and diagonal and
+the costs zero at the reference, checked at construction) and ``q = -P z_ref``; the
 constraint rows are the linearised dynamics (equalities; the stages beyond Nc use the held
-``u_{Nc-1}``), the input box, the rate bounds (the first against the previous input) and,
-for a bicycle, the two steering rows ``+-omega - k v <= 0``.
+``u_{Nc-1}``) and the Jacobians of the (linear) ``input_box``, ``rate`` (the first against
+the previous input, whose part moves to the bounds) and, for a bicycle, ``steering``
+constraints.
 
 **Built once per horizon.** For each Np in ``[Np_min, Np_max]`` one ``osqp.OSQP`` is set
-up at construction with the sparsity of the model's Jacobians (from CasADi); each cycle
+up at construction with the sparsity of the Jacobians of ``dynamics``; each cycle
 only ``update(q=..., l=..., u=..., Ax=...)`` runs, with the new ``A_k, B_k`` written into
 the fixed CSC data vector through a precomputed index map, followed by a warm start from
 the shifted previous solution. :attr:`OSQPBackend.constructions` counts the setups.
@@ -43,6 +48,7 @@ from pydantic import Field
 
 from hinav._types import FloatArray
 from hinav.config import Bool, Config, PosFloat, PosInt, validate
+from hinav.control.mpc.functions import Constraint
 from hinav.control.mpc.problem import (
     MPC_BACKENDS,
     BackendBase,
@@ -88,10 +94,63 @@ class _QP:
     n: int
     ax_source: Any  # (nnz,) int: CSC data index -> index into the value vector
     constants: FloatArray  # constant entries of the value vector
-    q_scale: FloatArray  # (n,) 2 diag(P) / 2: q = -q_scale * z_ref
+    hessian: FloatArray  # (n,) diag(P), the costs' Hessians: q = -hessian * z_ref
     lower: FloatArray  # (m,) constant parts of l
     upper: FloatArray  # (m,) constant parts of u
     y: FloatArray | None = None  # last dual, for the warm start
+
+
+@dataclass(frozen=True)
+class _LinearRows:
+    """A linear :class:`~hinav.control.mpc.functions.Constraint` read off as numbers.
+
+    ``lower <= sum_i J_i a_i <= upper`` over the function's arguments ``a_i``; the
+    constant part ``function(0, ...)`` is moved into the bounds.
+    """
+
+    jacobians: tuple[FloatArray, ...]  # (m, n_i) Jacobian of each argument
+    patterns: tuple[Any, ...]  # (nnz_i, 2) int: its structural (row, column) entries
+    lower: FloatArray
+    upper: FloatArray
+
+
+def _linear_rows(constraint: Constraint) -> _LinearRows:
+    """The Jacobians, structure and shifted bounds of a constraint linear in its arguments."""
+    f = constraint.function
+    args = f.sx_in()
+    out = f.call(args)[0]
+    jacobians: list[FloatArray] = []
+    patterns: list[Any] = []
+    for a in args:
+        jac = ca.jacobian(out, a)
+        if not jac.is_constant():
+            raise ValueError(f"the OSQP backend needs {f.name()} linear in {a.name()}")
+        jacobians.append(np.asarray(ca.evalf(ca.densify(jac)), dtype=float))
+        patterns.append(np.array(jac.sparsity().get_triplet(), dtype=int).T.reshape(-1, 2))
+    c = np.asarray(f.call([np.zeros(a.shape) for a in args])[0], dtype=float).reshape(-1)
+    return _LinearRows(
+        jacobians=tuple(jacobians),
+        patterns=tuple(patterns),
+        lower=np.asarray(constraint.lower, dtype=float) - c,
+        upper=np.asarray(constraint.upper, dtype=float) - c,
+    )
+
+
+def _tracking_hessian(cost: Any) -> FloatArray:
+    """diag ``H`` of a cost ``l(z, z_r) = 1/2 (z - z_r)^T H (z - z_r)``, H constant, diagonal.
+
+    Raises:
+        ValueError: The cost is not of that form (checked on its expression and at a point).
+    """
+    z, z_ref = cost.sx_in()
+    hess, _ = ca.hessian(cost.call([z, z_ref])[0], z)
+    h = np.asarray(ca.evalf(ca.densify(hess)), dtype=float) if hess.is_constant() else None
+    if h is None or np.any(h != np.diag(np.diag(h))):
+        raise ValueError(f"the OSQP backend needs a constant diagonal Hessian of {cost.name()}")
+    probe = np.linspace(0.5, 1.5, z.shape[0])
+    if float(cost(probe, probe)[0]) != 0.0:
+        raise ValueError(f"the OSQP backend needs {cost.name()} to vanish at the reference")
+    return np.diag(h).copy()
 
 
 class OSQPBackend(BackendBase):
@@ -113,9 +172,10 @@ class OSQPBackend(BackendBase):
     ) -> None:
         super().__init__(problem, deadline_ms)
         self.options = options or OSQPOptions()
+        fn = problem.functions
         x = ca.SX.sym("x", 3)
         u = ca.SX.sym("u", 2)
-        x_next = problem.model.casadi_step(x, u, problem.period)
+        x_next = fn.dynamics(x, u)
         jac_x, jac_u = ca.jacobian(x_next, x), ca.jacobian(x_next, u)
         self._a_pattern = np.array(jac_x.sparsity().get_triplet(), dtype=int).T  # (na, 2)
         self._b_pattern = np.array(jac_u.sparsity().get_triplet(), dtype=int).T  # (nb, 2)
@@ -127,6 +187,12 @@ class OSQPBackend(BackendBase):
             ["x_next", "A", "B"],
         )
         self._linearize = linearize.map(problem.np_max)
+        self._hess_x = _tracking_hessian(fn.state_cost)
+        self._hess_u = _tracking_hessian(fn.input_cost)
+        self._box = _linear_rows(fn.input_box)
+        self._rate = _linear_rows(fn.rate)
+        self._rate_fn = fn.rate.function
+        self._steering = None if fn.steering is None else _linear_rows(fn.steering)
         self._qps: dict[int, _QP] = {}
         for np_ in problem.horizons:
             self._qps[np_] = self._setup(np_)
@@ -192,38 +258,31 @@ class OSQPBackend(BackendBase):
             lower.extend([0.0] * 3)  # filled per solve
             upper.extend([0.0] * 3)
             row += 3
+
+        def linear(lin: _LinearRows, arg: int, j: int) -> None:  # rows of lin on input j
+            for r, c in lin.patterns[arg]:
+                rows.append(row + r)
+                cols.append(ucol(j, c))
+                src.append(("c", const(float(lin.jacobians[arg][r, c]))))
+
         for j in range(nc):  # input box
-            for r in range(2):
-                rows.append(row + r)
-                cols.append(ucol(j, r))
-                src.append(("c", one))
-            lower.extend(pb.u_lower.tolist())
-            upper.extend(pb.u_upper.tolist())
-            row += 2
-        minus_one = const(-1.0)
+            linear(self._box, 0, j)
+            lower.extend(self._box.lower.tolist())
+            upper.extend(self._box.upper.tolist())
+            row += len(self._box.lower)
         for j in range(nc):  # rates (row 0 against u_prev, filled per solve)
-            for r in range(2):
-                rows.append(row + r)
-                cols.append(ucol(j, r))
-                src.append(("c", one))
-                if j > 0:
-                    rows.append(row + r)
-                    cols.append(ucol(j - 1, r))
-                    src.append(("c", minus_one))
-            lower.extend(pb.du_lower.tolist())
-            upper.extend(pb.du_upper.tolist())
-            row += 2
-        k_steer = pb.steer_slope
-        if k_steer is not None:  # +-omega - k v <= 0
-            minus_k = const(-k_steer)
+            linear(self._rate, 0, j)
+            if j > 0:
+                linear(self._rate, 1, j - 1)
+            lower.extend(self._rate.lower.tolist())
+            upper.extend(self._rate.upper.tolist())
+            row += len(self._rate.lower)
+        if self._steering is not None:  # +-omega - k v <= 0
             for j in range(nc):
-                for sign, r in ((1.0, 0), (-1.0, 1)):
-                    rows.extend([row + r, row + r])
-                    cols.extend([ucol(j, 0), ucol(j, 1)])
-                    src.extend([("c", minus_k), ("c", one if sign > 0 else minus_one)])
-                lower.extend([-np.inf, -np.inf])
-                upper.extend([0.0, 0.0])
-                row += 2
+                linear(self._steering, 0, j)
+                lower.extend(self._steering.lower.tolist())
+                upper.extend(self._steering.upper.tolist())
+                row += len(self._steering.lower)
         m = row
 
         n_const = len(constants)
@@ -246,10 +305,8 @@ class OSQPBackend(BackendBase):
         data = np.where(data == 0.0, 1e-9, data)  # keep every structural entry at setup
         a_mat = sp.csc_matrix((data, order.indices, order.indptr), shape=(m, n))
 
-        weights = np.concatenate(
-            [np.tile(pb.state_weights, np_), np.tile(pb.input_weights, nc)]
-        ).astype(float)
-        p_mat = sp.diags(2.0 * weights, format="csc")
+        hessian = np.concatenate([np.tile(self._hess_x, np_), np.tile(self._hess_u, nc)])
+        p_mat = sp.diags(hessian, format="csc")
         settings: dict[str, Any] = {
             "verbose": False,
             "warm_starting": True,
@@ -267,7 +324,7 @@ class OSQPBackend(BackendBase):
             n=n,
             ax_source=ax_source,
             constants=np.asarray(constants),
-            q_scale=2.0 * weights,
+            hessian=hessian,
             lower=lo,
             upper=hi,
         )
@@ -310,12 +367,13 @@ class OSQPBackend(BackendBase):
         n_dyn = 3 * np_
         lower[:n_dyn] = c.reshape(-1)
         upper[:n_dyn] = c.reshape(-1)
-        rate0 = n_dyn + 2 * nc
-        lower[rate0 : rate0 + 2] += prev_input
-        upper[rate0 : rate0 + 2] += prev_input
+        rate0 = n_dyn + 2 * nc  # u_0 - u_prev: the previous input's part moves to the bounds
+        shift = np.asarray(self._rate_fn(np.zeros(2), prev_input), dtype=float).reshape(-1)
+        lower[rate0 : rate0 + 2] = self.problem.functions.rate.lower - shift
+        upper[rate0 : rate0 + 2] = self.problem.functions.rate.upper - shift
 
         z_ref = np.concatenate([ref_states.reshape(-1), ref_inputs[:nc].reshape(-1)])
-        q = -qp.q_scale * z_ref
+        q = -qp.hessian * z_ref  # the gradient at z = 0 of 1/2 (z - z_ref)' P (z - z_ref)
         qp.solver.update(q=q, l=lower, u=upper, Ax=ax)
         z0 = np.concatenate([guess_states[1:].reshape(-1), np.asarray(guess).reshape(-1)])
         qp.solver.warm_start(x=z0, y=qp.y)

@@ -1,7 +1,9 @@
 """The MPC problem *description* (SPEC section 3.1, paper section 3.2.1, eqs. 19-23).
 
 The tracking MPC of the paper, written once and frozen; solver backends are built from it
-(acados style: describe, build once, then set / solve / get every cycle). With the state
+(acados style: describe, build once, then set / solve / get every cycle). The dynamics,
+costs and constraints below are the named CasADi functions of :attr:`MPCProblem.functions`
+(:mod:`~hinav.control.mpc.functions`), which every backend transcribes. With the state
 ``eta = (x, y, yaw)`` [m, m, rad] and the input ``u = (v, omega)`` [m/s, rad/s]:
 
     min_u  J = sum_{i=1..Np} |eta(k+i|k) - eta_r(k+i|k)|^2_Q
@@ -47,12 +49,14 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
 from hinav._types import FloatArray
 from hinav.control.mpc.adaptive import control_horizon
+from hinav.control.mpc.functions import MPCFunctions, build_functions
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Bicycle, Unicycle
 from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
@@ -207,6 +211,18 @@ class MPCProblem:
         object.__setattr__(self, "_scalars", scalars)
         object.__setattr__(self, "_steer", self.steer_slope)
 
+    @cached_property
+    def functions(self) -> MPCFunctions:
+        """The named CasADi functions (dynamics, costs, constraints) the backends transcribe."""
+        return build_functions(
+            self.model,
+            self.period,
+            self.state_weights,
+            self.input_weights,
+            self._bounds,
+            self._steer,
+        )
+
     # ------------------------------------------------------------------ weights, horizons
     @property
     def q_matrix(self) -> FloatArray:
@@ -357,7 +373,10 @@ class MPCProblem:
     def cost(
         self, states: FloatArray, u: FloatArray, ref_states: FloatArray, ref_inputs: FloatArray
     ) -> float:
-        """The objective of eq. 19.
+        """The objective of eq. 19, evaluated in numpy (the value the solution reports).
+
+        The numeric twin of summing ``state_cost`` and ``input_cost`` (equal to round-off,
+        which a test checks).
 
         Args:
             states: ``(Np + 1, 3)`` predicted poses (row 0 the initial state).
