@@ -15,20 +15,18 @@ paper's order within SPEC's ranges (3.2: eqs. 24-30, 3.3: eqs. 31-33).
 * (31) ``Np~ = d_f / (v_c T)``; (32) ``Np = min(max(Np~, Np_min), Np_max)``;
   (33) ``Nc = ceil(mu Np) >= 1``.
 
-Readings and chosen constants (each a field of :class:`AdaptationConfig`). Where a choice
-was measured, the numbers are summed closed-loop IAE x + y [m s] of the adaptive MPC on
-three paths (a sinusoid, an S-bend with 0.4 m corner radii, the same S-bend as a raw
-polyline), with an exact plant / with a one-cycle actuation delay:
+Readings and chosen constants (each a field of :class:`AdaptationConfig`; where a choice
+was made between alternatives, it was by the closed-loop tracking error of the adaptive
+MPC on a sinusoid and on S-bends, with an exact plant and with an actuation delay):
 
 * ``c_r`` is the path curvature at ``p_r`` (the reference point of the previous cycle,
   re-anchored at this cycle's ``p_near``) and ``c_{r+1}`` the curvature at the **next
   reference stage**, one reference step ``max(v_r, v_floor) T`` further along the path
   (``v_r`` the desired speed at ``p_r``; 0.03 m at cruise). Path vertices would make
   ``delta_c`` depend on how the path happens to be sampled; one reference step makes it
-  the change of curvature the reference point sweeps in one control period. A fixed 0.05
-  or 0.1 m step (``kappa_2`` rescaled to the same gain per metre) measured 0.30 / 0.47 and
-  0.33 / 0.43 against 0.28 / 0.52 for one reference step (at kappa_2 = 0.7): mixed, so the
-  definition stays the sampling- and tuning-independent one.
+  the change of curvature the reference point sweeps in one control period. A fixed
+  step of 0.05 or 0.1 m (``kappa_2`` rescaled to the same gain per metre) was no better,
+  so the definition stays the sampling- and tuning-independent one.
 * The path is a polyline with a continuous arc length, so eq. 30's best match is exact:
   ``s_r = s_near + clip(d_f - d_on, 0, length - s_near)``. Note that eq. 30 jumps: just
   above ``d_fmin`` the reference point is already ``d_fmin - d_on`` ahead of ``p_near``.
@@ -41,21 +39,19 @@ polyline), with an exact plant / with a one-cycle actuation delay:
   ``d_f`` grows by up to 0.11 m per cycle (a 2 m arc: 0.054 m); the threshold needs
   ``|c_r - c_{r+1}| > kappa_1 / kappa_2 = 0.05 /m``, which the sinusoid global path
   (at most 0.034 /m per step) never reaches, so, as Remark 3 wants, ``d_f`` stays at
-  ``d_fmin`` on smooth global paths and grows on avoidance paths (to 0.4-0.6 m on the
-  S-bends). Because ``p_r`` moves ahead as ``d_f`` grows, it sweeps a single curvature
-  step in one or two cycles, so one corner raises ``d_f`` by about 0.1 m; a sequence of
-  them (an S-bend) drives it to ``d_fmax``. Measured: kappa_2 = 0.4 / 0.5 / 0.7 gave
-  0.21 / 0.28 / 0.28 (exact) and 0.48 / 0.48 / 0.52 (delay).
-* ``v_c`` is floored at ``v_floor = 0.05 m/s`` (eq. 31 at rest would be infinite); a
-  0.1 m/s floor measured 0.28 / 0.56 against 0.28 / 0.52 (at kappa_2 = 0.7).
+  ``d_fmin`` on smooth global paths and grows on avoidance paths. Because ``p_r`` moves
+  ahead as ``d_f`` grows, it sweeps a single curvature step in one or two cycles, so one
+  corner raises ``d_f`` by about 0.1 m; a sequence of them (an S-bend) drives it to
+  ``d_fmax``. Of 0.4, 0.5 and 0.7, 0.4 tracked best.
+* ``v_c`` is floored at ``v_floor = 0.05 m/s`` (eq. 31 at rest would be infinite; a
+  0.1 m/s floor tracked no better).
 * Rounding: ``Np = ceil(Np~)`` (with a 1e-9 tolerance, so an exact integer is kept), so
-  the horizon covers at least ``d_f``; then clamped to ``[Np_min, Np_max]``. Measured
-  against rounding to nearest (kappa_2 = 0.7): 0.28 vs 0.37 (exact), 0.51 vs 0.60 (delay).
+  the horizon covers at least ``d_f``; then clamped to ``[Np_min, Np_max]`` (rounding to
+  nearest tracked worse).
 * Reset (Algorithm 1, line 9): when the reference switches (its ``version`` or ``kind``
   changes) ``d_f`` restarts from ``lookahead_reset``, default ``d_fmin`` (Remark 3 has
-  ``d_f`` grow "progressively" on local paths). Switching to the S-bends at three points
-  before the first bend, summed over both plants and six runs: reset to d_fmin 1.74,
-  to d_fmax 1.78, to the midpoint 2.24. ``reset_on: kind`` resets only on a switch between
+  ``d_f`` grow "progressively" on local paths; resetting to ``d_fmax`` or the midpoint
+  tracked no better). ``reset_on: kind`` resets only on a switch between
   global and local paths, for planners that bump the version on every replan.
 """
 

@@ -23,45 +23,25 @@ Two registered controllers share :class:`MPCTracker`:
 * ``"preview"``: the reference starts at ``p_r`` instead of ``p_near`` (a preview offset
   of ``d_out``) and is spaced by the desired speed, ``v_r T``.
 
-Measured in closed loop (unicycle, cruise 0.3 m/s, T = 0.1 s, a plant that ramps to each
-command like the simulator's drive; ``tests/control/test_mpc_closed_loop.py``), IAE x / y
-[m s] standard / horizon_end / preview: sinusoid path 0.006 / 0.010, 0.014 / 0.029,
-0.008 / 0.022; S-bend with 0.4 m corners 0.006 / 0.015, 0.007 / 0.024, 0.053 / 0.151;
-the same S-bend as a raw polyline 0.015 / 0.041, 0.016 / 0.116, 0.24 / 3.8 (preview
-stalls beside the goal). Over 12 runs (4 paths x exact plant, one-cycle delay, 20 %
-yaw-rate shortfall) horizon_end beat preview in 10. Preview fails because of eq. 30's
-jump (just above ``d_fmin`` the reference leaps ``d_fmin - d_on`` ahead) and because a
-reference that starts ahead of the robot on a bend pulls it inside the bend (corner
-cutting); horizon_end keeps the reference anchored at ``p_near`` and only stretches the
-horizon. In closed-loop episodes of the whole stack (``paper-tracking`` worlds 0 and 1,
-improved DWA), however, horizon_end drives about 10 % slower (its state reference moves at
-the robot's current speed, see below) and tracks worse: IAE x / y 5.94 / 3.02 m s against
-3.52 / 1.96 for ``"speed"`` and 3.76 / 2.59 for the standard MPC, with mean solve times
-0.50, 0.47 and 0.64 ms. So ``"speed"`` is the default; the unit-path numbers above are
-for the two older readings (``speed`` on the same paths: 0.0084 / 0.0216, 0.0088 /
-0.0306, 0.0114 / 0.0816).
-
-Costs of the reading, measured: the even spacing ``(d_f - d_on) / Np`` is at most
-``v_c T`` (Np rounds up), so the state reference moves at the robot's *current* speed and
-only the input reference pulls it to the desired one: on a straight the robot settles at
-0.28 m/s instead of 0.30 and takes about 8 % longer over a path. Against the standard MPC
-(Np = Nc = 10) the adaptive one is worse on this plant except on arcs (circle 0.034 /
-0.032 vs 0.059 / 0.056) and when the plant errs: with a 20 % yaw-rate shortfall on the
-polyline S-bend it is 31 % / 44 % better (0.079 / 0.215 vs 0.115 / 0.385). On an exact
-plant the standard MPC tracks within a millimetre, and the adaptive one's short horizons
-on straights (Np = 5, Nc = 2 with mu = 0.4) only lose accuracy; its median solve time is
-about 15 % lower (0.39 vs 0.46 ms).
+Why ``"speed"`` is the default: ``"preview"`` suffers from eq. 30's jump (just above
+``d_fmin`` the reference leaps ``d_fmin - d_on`` ahead) and, starting ahead of the robot
+on a bend, pulls it inside the bend (corner cutting). ``"horizon_end"`` keeps the
+reference anchored at ``p_near`` and only stretches the horizon, but its even spacing
+``(d_f - d_on) / Np`` is at most ``v_c T`` (Np rounds up), so the state reference moves at
+the robot's *current* speed and only the input reference pulls it to the desired one: the
+robot settles below the desired speed and drives slower over a path. ``"speed"`` keeps
+the states at the desired speed and lets the adaptation size the horizon. The closed-loop
+comparisons (IAE on unit paths, with plant errors) are printed by
+``tests/control/test_mpc_closed_loop.py``.
 
 **Rejoining reference** (``rejoin_distance``, beyond the paper; both trackers). With the
 reference states on the path, ``Q = 0.8 I`` weighs the heading error as much as the
 lateral one, and over a 0.5-1 s horizon turning towards the path costs more than it
-gains: a 0.4 m offset on a straight shrank to 0.23 m (adaptive) / 0.14 m (standard) over
-6 m, so a robot that left an avoidance path late stopped beside the goal. The states
-are therefore moved towards the robot by its lateral offset decaying as
-``exp(-(s - s_near) / rejoin_distance)``, with the headings of that approach curve
-(:func:`rejoin`): the same 0.4 m offset is 0.06 m after 1.7 m. The unit-path figures
-above were measured with the states on the path (``rejoin_distance: 0``);
-``tests/control/test_mpc_closed_loop.py`` prints both.
+gains: a lateral offset decays only slowly, so a robot that left an avoidance path late
+can stop beside the goal. The states are therefore moved towards the robot by its
+lateral offset decaying as ``exp(-(s - s_near) / rejoin_distance)``, with the headings of
+that approach curve (:func:`rejoin`); ``rejoin_distance: 0`` keeps the states on the
+path.
 
 **Never crash, never drive blind** (``info["fallback"]``): when a solve fails, misses its
 deadline or returns something non-finite, the tracker applies, in this order,
@@ -73,7 +53,9 @@ deadline or returns something non-finite, the tracker applies, in this order,
    yaw-acceleration limits (for a bicycle, ``v`` stays high enough that ``omega`` can
    follow the steering limit).
 
-Every command is clipped to the input and rate bounds around the previous command.
+When the reference's speed is 0 (the planner says stop) no solve runs: the tracker ramps
+down as in ``"stop"`` and logs ``solver_status`` :attr:`SolveStatus.SKIPPED`. Every command
+is clipped to the input and rate bounds around the previous command.
 :meth:`MPCTracker.fail_next` (and the ``inject_failure_rate`` option, seeded from the
 stack's seed) force failures for tests and fault injection.
 """
@@ -114,8 +96,8 @@ from hinav.interfaces.registry import CONTROLLERS
 from hinav.interfaces.types import Reference, StackContext, TrackerOutput
 
 MAX_HORIZON = 50
-"""[steps] Longest horizon: one solver is built per horizon, and beyond this the builds
-take minutes (the paper's range is 5 .. 20)."""
+"""[steps] Longest horizon: one solver is built per horizon, and the builds grow with the
+horizon (the paper's range is 5 .. 20)."""
 
 
 class MPCConfig(Config):
@@ -189,8 +171,7 @@ def rejoin(
     """Reference states that lead from the robot's lateral offset back onto the path.
 
     With states on the path, Q's yaw term holds the robot parallel to it and a lateral
-    offset decays by about 3 cm per metre driven (measured: 0.40 m -> 0.23 m over 6 m at
-    0.3 m/s with the adaptive MPC, 0.14 m with the standard one). Here the state at
+    offset decays only slowly. Here the state at
     station ``s`` is moved to the robot's side by ``e(s) = lateral exp(-(s - s_near) /
     distance)`` along the path's normal, and its heading turned by ``atan(de/ds)``: the
     reference the MPC tracks is an approach curve that meets the path about ``3 distance``
