@@ -1,7 +1,10 @@
 """Model predictive path tracking (SPEC section 3, paper sections 3.2.1-3.2.2).
 
 * :mod:`~hinav.control.mpc.problem`: the frozen problem description (eqs. 19-23),
-  :class:`SolveStatus`, :class:`Solution`, the backend protocol and registry.
+  :class:`Solution`, the backend protocol, base class and registry
+  (:class:`SolveStatus` lives in :mod:`hinav.interfaces.control`).
+* :mod:`~hinav.control.mpc.functions`: the problem's dynamics, costs and constraints as
+  named CasADi functions, defined once; the backends transcribe them.
 * :mod:`~hinav.control.mpc.casadi_backend`: CasADi NLP backend (sqpmethod, ipopt, fatrop).
 * :mod:`~hinav.control.mpc.osqp_backend`: OSQP linear time-varying QP backend.
 * :mod:`~hinav.control.mpc.reference`: reference states and inputs from a path.
@@ -25,6 +28,7 @@ from hinav.control.mpc.adaptive import (
     update_lookahead,
 )
 from hinav.control.mpc.casadi_backend import CasadiBackend, CasadiOptions
+from hinav.control.mpc.functions import Constraint, MPCFunctions
 from hinav.control.mpc.osqp_backend import OSQPBackend, OSQPOptions
 from hinav.control.mpc.problem import (
     MPC_BACKENDS,
@@ -53,8 +57,10 @@ __all__ = [
     "BackendBase",
     "CasadiBackend",
     "CasadiOptions",
+    "Constraint",
     "MPCBackend",
     "MPCConfig",
+    "MPCFunctions",
     "MPCProblem",
     "MPCTracker",
     "OSQPBackend",
