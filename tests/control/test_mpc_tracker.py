@@ -126,9 +126,10 @@ def test_info_keys_and_prediction() -> None:
     path = s_curve()
     tracker = make_adaptive_mpc({}, context(path))
     out = tracker.track(observe(np.array([0.0, 0.0, 1.0]), np.zeros(2)), reference(path))
-    for key in ("np", "nc", "d_f", "solver_status", "fallback", "iterations", "solve_ms"):
+    for key in ("np", "nc", "d_f", "solver_status", "fallback", "iterations"):
         assert key in out.info
-    assert isinstance(out.info["solve_ms"], float)
+    assert "solve_ms" not in out.info  # wall-clock times are kept apart from the log's info
+    assert isinstance(out.timing["solve_ms"], float) and out.timing["solve_ms"] > 0.0
     assert isinstance(out.info["solver_status"], str) and isinstance(out.info["fallback"], str)
     assert out.prediction is not None
     assert out.prediction.shape == (int(out.info["np"]) + 1, 3)

@@ -32,6 +32,15 @@ class SolveStatus(StrEnum):
         return self not in _NOT_FAILED
 
     @classmethod
+    def parse(cls, value: object) -> SolveStatus | None:
+        """The member a logged ``solver_status`` value names, ``None`` for anything else
+        (a tracker without a solver logs none)."""
+        try:
+            return cls(value) if isinstance(value, str) else None
+        except ValueError:
+            return None
+
+    @classmethod
     def failures(cls) -> frozenset[SolveStatus]:
         """The statuses that count as a failed solve (those whose :attr:`failed` is true)."""
         return frozenset(s for s in cls if s.failed)

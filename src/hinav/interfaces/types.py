@@ -57,11 +57,14 @@ class TrackerOutput:
         command: ``(2,)`` (v [m/s], omega [rad/s]).
         info: Scalars for the log (horizons, solver status, fallback taken, ...).
         prediction: ``(N, 3)`` predicted poses, if the tracker predicts (MPC), else ``None``.
+        timing: Wall-clock measurements [ms] (``solve_ms``, ...): not deterministic, so
+            kept apart from ``info`` and out of the per-cycle log (``timing.npz``).
     """
 
     command: FloatArray
     info: dict[str, float | int | str] = field(default_factory=dict)
     prediction: FloatArray | None = None
+    timing: dict[str, float] = field(default_factory=dict)
 
 
 class Tracker(Protocol):

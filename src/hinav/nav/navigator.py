@@ -59,6 +59,11 @@ class CycleResult:
     fault: Fault | None = None
 
     @property
+    def timing(self) -> dict[str, float]:
+        """The components' wall-clock measurements [ms] (kept out of the log)."""
+        return self.tracker.timing
+
+    @property
     def mode(self) -> Mode:
         return self.plan.mode
 

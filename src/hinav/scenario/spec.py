@@ -84,6 +84,7 @@ Point = tuple[Coord, Coord]
 PosePoint = tuple[Coord, Coord, Coord]
 
 BUILTIN_PACKAGE = "hinav.data.scenarios"
+BUILTIN_MAPS = "hinav.data.maps"
 DEFAULT_SCENARIO = "aisle"
 """The built-in scenario ``hinav run`` uses when none is given."""
 
@@ -246,7 +247,11 @@ class WorldSpec(Config):
         description="[xmin, ymin, xmax, ymax] [m]; leaving them is a collision. "
         "Default: the map's extent, or the geometry with a 2 m margin.",
     )
-    map: Str | None = Field(None, description="map_server YAML, relative to the scenario file.")
+    map: Str | None = Field(
+        None,
+        description="map_server YAML, relative to the scenario file, or the name of a map "
+        "shipped with hinav (depot, turtlebot3_world).",
+    )
     prior_map: Str | None = Field(
         None, description="The map the robot is given, if it differs from the true map."
     )
@@ -422,6 +427,12 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.name.removesuffix(".yaml") for p in files.iterdir() if p.name.endswith(".yaml"))
 
 
+def builtin_maps() -> list[str]:
+    """Names of the map_server maps shipped with hinav (``world: {map: NAME}``)."""
+    files = resources.files(BUILTIN_MAPS)
+    return sorted(p.name.removesuffix(".yaml") for p in files.iterdir() if p.name.endswith(".yaml"))
+
+
 def builtin_path(name: str) -> FsPath:
     """The file of a built-in scenario."""
     ref = resources.files(BUILTIN_PACKAGE) / f"{name}.yaml"
@@ -468,8 +479,13 @@ def _load_grid(
     map_path = FsPath(ref)
     if not map_path.is_absolute() and base is not None:
         map_path = base / map_path
+    if not map_path.is_file() and ref in builtin_maps():
+        map_path = FsPath(str(resources.files(BUILTIN_MAPS) / f"{ref}.yaml"))
     if not map_path.is_file():
-        raise InputError(f"map file not found: {map_path}", source=source, field=field)
+        known = ", ".join(builtin_maps())
+        raise InputError(
+            f"map file not found: {map_path} (built-in maps: {known})", source=source, field=field
+        )
     grid = load_map(map_path).grid
     if unknown_is_occupied:
         grid = OccupancyGrid(

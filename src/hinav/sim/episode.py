@@ -125,17 +125,12 @@ def run_episode(
             sim.clearance(),
         )  # fmt: skip
         row.update(faults.cycle_info())
-        timing = {"control_ms": control_ms}
-        for k, v in cycle.info.items():
-            if k.endswith("_ms") and isinstance(v, float):
-                timing[k] = v
-            else:
-                row[k] = v
-        recorder.add(row, timing)
+        row.update(cycle.info)
+        recorder.add(row, {"control_ms": control_ms, **cycle.timing})
         if traces is not None:
             entry = {"t": obs.time, "mode": str(cycle.mode), **(cycle.plan.trace or {})}
             entry["command"] = cycle.command.tolist()
-            entry["tracker"] = {k: v for k, v in cycle.tracker.info.items()}
+            entry["tracker"] = {**cycle.tracker.info, **cycle.timing}
             if cycle.tracker.prediction is not None:
                 entry["prediction"] = cycle.tracker.prediction.tolist()
             traces.append(entry)

@@ -312,8 +312,8 @@ class MPCTracker:
             "fallback": "none",
             "fallback_cycles": 0,
             "iterations": 0,
-            "solve_ms": 0.0,
         }
+        timing = {"solve_ms": 0.0}
         solution: Solution | None = None
         if ref.speed <= 0.0:
             # told to stop (the planner found no way yet): a controlled stop, not tracking
@@ -322,11 +322,11 @@ class MPCTracker:
             self._plan = None
             info["solver_status"] = SolveStatus.SKIPPED.value
             info["fallback"] = "stop"
-            return TrackerOutput(command=command, info=info, prediction=None)
+            return TrackerOutput(command=command, info=info, prediction=None, timing=timing)
         try:
             if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(measured))):
                 raise FloatingPointError("non-finite observation")
-            solution = self._solve(pose, measured, prev, ref, info)
+            solution = self._solve(pose, measured, prev, ref, info, timing)
         except Exception as exc:  # never crash: log it and fall back
             info["solver_status"] = SolveStatus.ERROR.value
             info["error"] = "".join(traceback.format_exception_only(exc)).strip()[:200]
@@ -341,7 +341,7 @@ class MPCTracker:
             command, prediction = self._fallback(pose, prev, ref, info)
         command = self.problem.project_inputs(command[None], prev)[0]
         self._last_command = command
-        return TrackerOutput(command=command, info=info, prediction=prediction)
+        return TrackerOutput(command=command, info=info, prediction=prediction, timing=timing)
 
     def _solve(
         self,
@@ -350,6 +350,7 @@ class MPCTracker:
         prev: FloatArray,
         ref: Reference,
         info: dict[str, float | int | str],
+        timing: dict[str, float],
     ) -> Solution | None:
         cfg = self.config
         key: tuple[Any, ...] = (ref.kind,)
@@ -405,12 +406,8 @@ class MPCTracker:
             info["injected"] = 1
             return None
         sol = self.backend.solve(pose, traj.states, traj.inputs, prev, warm)
-        info.update(
-            solver_status=sol.status.value,
-            iterations=sol.iterations,
-            solve_ms=float(sol.solve_ms),
-            cost=float(sol.cost),
-        )
+        info.update(solver_status=sol.status.value, iterations=sol.iterations, cost=float(sol.cost))
+        timing["solve_ms"] = float(sol.solve_ms)
         return sol
 
     def _horizons(

@@ -32,7 +32,6 @@ from hinav.nav.safety.config import (
     SafetyVerdict,
 )
 from hinav.nav.safety.layer import SafetyLayer, make_safety
-from hinav.nav.safety.monitor import FAILED_SOLVES
 from hinav.nav.safety.rollouts import (
     heading_rollouts,
     moving_clearance,
@@ -41,7 +40,6 @@ from hinav.nav.safety.rollouts import (
 )
 
 __all__ = [
-    "FAILED_SOLVES",
     "MAX_ROLLOUT_STEPS",
     "Fault",
     "FaultKind",

@@ -14,9 +14,9 @@ the robot is at rest):
   ``actuation_timeout`` seconds (saturation, a stalled motor), or the pose moved less
   than ``slip_ratio`` of the distance the odometry reports (less :data:`SLIP_ALLOWANCE`
   for the estimate's noise) over the slip window (slip);
-* ``controller_fault``: the tracker's solver has failed (``solver_status`` in
-  :data:`FAILED_SOLVES`) for ``controller_timeout`` seconds in a row (its fallbacks cover
-  shorter outages).
+* ``controller_fault``: the tracker's solver has failed (its ``solver_status`` is a
+  :class:`~hinav.interfaces.control.SolveStatus` whose ``failed`` is true) for
+  ``controller_timeout`` seconds in a row (its fallbacks cover shorter outages).
 
 The monitor also measures the share of the odometry the body really moves
 (:attr:`FaultMonitor.drive_share`), which the evasion predicts its escapes with.
@@ -35,13 +35,11 @@ from hinav.core.drive import drive_response
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
+from hinav.interfaces.control import SolveStatus
 from hinav.nav.safety.config import Fault, FaultKind, SafetyConfig
 
 SLIP_ALLOWANCE = 0.05
 """[m] of the chord attributed to pose-estimate noise."""
-
-FAILED_SOLVES = frozenset({"error", "max_iter", "infeasible", "deadline", "nonfinite"})
-"""Tracker ``solver_status`` values that count as a failed solve."""
 
 
 @dataclass
@@ -182,8 +180,8 @@ class FaultMonitor:
                     now,
                 )
         # the tracker
-        status = tracker_info.get("solver_status")
-        if isinstance(status, str) and status in FAILED_SOLVES:
+        status = SolveStatus.parse(tracker_info.get("solver_status"))
+        if status is not None and status.failed:
             if m.failing_since is None:
                 m.failing_since = now
             if now - m.failing_since >= cfg.controller_timeout - 1e-9:
@@ -198,4 +196,4 @@ class FaultMonitor:
         return None
 
 
-__all__ = ["FAILED_SOLVES", "SLIP_ALLOWANCE", "FaultMonitor", "MonitorState"]
+__all__ = ["SLIP_ALLOWANCE", "FaultMonitor", "MonitorState"]
