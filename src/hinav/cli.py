@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import os
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path as FsPath
 from typing import Annotated, Any
 
@@ -132,14 +134,16 @@ def run(
             if subgoal not in ("fixed", "adaptive"):
                 raise InputError(f"must be fixed or adaptive, not {subgoal!r}", field="--subgoal")
             planner_params = {"subgoal": subgoal}
-        result = run_episode(
-            scn,
-            planner=planner,
-            controller=controller,
-            seed=seed,
-            trace=trace,
-            planner_params=planner_params,
-        )
+        with _episode_progress(scn.spec.sim.max_time, enabled=not quiet) as on_cycle:
+            result = run_episode(
+                scn,
+                planner=planner,
+                controller=controller,
+                seed=seed,
+                trace=trace,
+                planner_params=planner_params,
+                on_cycle=on_cycle,
+            )
     except InputError as exc:
         _fail_input(exc)
         return
@@ -219,6 +223,29 @@ def run(
     style = "green" if result.success else "red"
     console.print(f"[{style}]{result.status}[/] in {result.metrics['time_s']:.1f} s")
     raise typer.Exit(EXIT_OK if result.success else EXIT_FAILED)
+
+
+@contextmanager
+def _episode_progress(
+    max_time: float, *, enabled: bool
+) -> Iterator[Callable[[float], None] | None]:
+    """A progress bar of simulated time over ``max_time`` [s] on a terminal (on stderr, so
+    piped output stays clean); nothing when not a terminal or not ``enabled``."""
+    if not (enabled and err_console.is_terminal):
+        yield None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("episode"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f} / {task.total:.0f} s simulated"),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("episode", total=max_time)
+        yield lambda t: bar.update(task, completed=min(t, max_time))
 
 
 RUN_OUTPUTS = (
