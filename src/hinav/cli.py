@@ -640,7 +640,7 @@ def perf(
     table.add_column("name", no_wrap=True)
     for col in ("median ms", "p99 ms", "reference ms", "ratio"):
         table.add_column(col, justify="right")
-    table.add_column("note")
+    table.add_column("note", overflow="fold")
     for r in records:
         note = ", ".join(
             f"{k}={v}"
@@ -655,7 +655,8 @@ def perf(
             _fmt(r.get("ratio")),
             note,
         )
-    console.print(table)
+    # piped output is not cut to 80 columns: a file or a CI log has room for the notes
+    (console if console.is_terminal else Console(width=200)).print(table)
     if out is not None:
         console.print(f"wrote {write_perf(records, out)}")
 
