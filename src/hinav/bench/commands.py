@@ -10,7 +10,7 @@ trials could not run (status ``error``: a missing planner or controller, a trial
 raised, a worker pool that broke down; ``--resume`` runs them again); 2 for invalid input
 (an unknown suite, with the known ones listed; a directory that already holds results
 without ``--resume``; bad option values; an unreachable ``--scheduler``; a suite whose
-method turns the safety layer off, see :func:`hinav.bench.soak.require_safety`).
+method turns the safety layer off, see :func:`hinav.bench.suite.require_safety`).
 ``report`` exits 0, or 2 when the directory holds no store.
 """
 
@@ -24,7 +24,6 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from hinav.bench import soak as _soak  # noqa: F401  (registers the soak suite)
 from hinav.bench.suites import suite_table
 from hinav.errors import EXIT_FAILED, EXIT_INVALID, EXIT_OK, InputError
 
@@ -122,8 +121,8 @@ def bench(
     """Run a benchmark suite into DIR/results.sqlite, then write its report."""
     from hinav.bench.report import build_report, summarize
     from hinav.bench.runner import run_suite
-    from hinav.bench.soak import require_safety
     from hinav.bench.store import read_store
+    from hinav.bench.suite import require_safety
     from hinav.bench.suites import resolve_suites
 
     try:
@@ -176,16 +175,27 @@ def report(
         FsPath, typer.Argument(help="A sweep directory (holding results.sqlite).")
     ],
     figures: Annotated[bool, typer.Option(help="Draw the figures.")] = True,
+    measurements: Annotated[
+        FsPath | None,
+        typer.Option(
+            help="Also merge the measured figures (timings, success rates, metrics) of the "
+            "store's suites into this markdown file, e.g. docs/measurements.md; the sections "
+            "of other suites already in it are kept, DIR/perf.json is added if present."
+        ),
+    ] = None,
 ) -> None:
     """Rebuild summary.json, report.md and the figures from DIR/results.sqlite alone."""
     from hinav.bench.report import build_report
 
     try:
-        summary, path = build_report(directory, figures=figures)
+        summary, path = build_report(directory, figures=figures, measurements=measurements)
     except InputError as exc:
         raise _fail(exc) from None
     print_summary(summary)
-    console.print(f"wrote {directory / 'summary.json'}, {path}")
+    written = [str(directory / "summary.json"), str(path)]
+    if measurements is not None:
+        written.append(str(measurements))
+    console.print("wrote " + ", ".join(written))
     raise typer.Exit(EXIT_OK)
 
 

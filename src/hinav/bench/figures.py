@@ -1,10 +1,13 @@
-"""Figures of a benchmark report, drawn from the logs kept in the store (paper Figs. 12–22).
+"""Drawing report figures from the logs kept in the store (each suite owns its figures).
 
-Each figure function takes the open :class:`~hinav.bench.store.Store` and the output
-directory and returns a :class:`Figure` whose ``path`` is ``None`` (with a ``note``
-saying why) when the data it needs is not in the store: a suite that was not run, a
-method whose trials all errored, logs not kept (``--keep-logs 0``), a log column a
-component does not write (``np``) or a timing it does not measure (``solve_ms``).
+The suites of :mod:`hinav.bench.suites` build their figures (the analogues of the paper's
+Figs. 12–22) from :func:`paths_figure` and :func:`series_figure`; a suite without figures
+of its own gets :func:`suite_paths`. Each figure function takes the open
+:class:`~hinav.bench.store.Store` and the output directory and returns a :class:`Figure`
+whose ``path`` is ``None`` (with a ``note`` saying why) when the data it needs is not in
+the store: a suite that was not run, a method whose trials all errored, logs not kept
+(``--keep-logs 0``), a log column a component does not write (``np``) or a timing it does
+not measure (``solve_ms``).
 
 The worlds are rebuilt from the scenario spec stored with each log, so no generator code
 runs here. Matplotlib (Agg) is imported only inside the drawing functions.
@@ -12,7 +15,7 @@ runs here. Matplotlib (Agg) is imported only inside the drawing functions.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
@@ -21,13 +24,6 @@ import numpy as np
 
 from hinav.bench.store import Store, StoredLog
 
-PLANNING = "paper-planning"
-TRACKING = "paper-tracking"
-SCENE1 = "scene-1"
-SCENE2 = "scene-2"
-PLANNING_METHODS = ("dwa+adaptive-mpc", "improved-dwa+adaptive-mpc")
-TRACKING_METHODS = ("improved-dwa+pid", "improved-dwa+mpc", "improved-dwa+adaptive-mpc")
-SCENE2_METHODS = ("dwa+pid", "improved-dwa+adaptive-mpc")
 COLORS = ("tab:red", "tab:green", "tab:blue", "tab:purple", "tab:orange", "tab:brown")
 
 
@@ -50,7 +46,7 @@ class Figure:
     note: str = ""
 
 
-def _common_logs(
+def common_logs(
     store: Store, suite: str, methods: Sequence[str]
 ) -> tuple[int | None, dict[str, StoredLog], list[str]]:
     """Logs of the lowest trial that has the most of ``methods`` (the same world for all)."""
@@ -72,7 +68,7 @@ def _common_logs(
     return best, logs, missing
 
 
-def _world(log: StoredLog) -> Any:
+def stored_world(log: StoredLog) -> Any:
     from hinav.config import validate
     from hinav.scenario.spec import ScenarioSpec, build_scenario
 
@@ -80,11 +76,11 @@ def _world(log: StoredLog) -> Any:
     return build_scenario(spec)
 
 
-def _missing_note(missing: Sequence[str]) -> str:
+def missing_logs_note(missing: Sequence[str]) -> str:
     return f" No log for {', '.join(missing)}." if missing else ""
 
 
-def _paths(
+def paths_figure(
     store: Store,
     out: FsPath,
     *,
@@ -95,7 +91,7 @@ def _paths(
     local_paths: bool = False,
     moving_snapshots: bool = False,
 ) -> Figure:
-    trial, logs, missing = _common_logs(store, suite, methods)
+    trial, logs, missing = common_logs(store, suite, methods)
     if trial is None or not logs:
         return Figure(
             key, title, suite, None, f"skipped: no kept log of {suite} ({', '.join(methods)})."
@@ -109,7 +105,7 @@ def _paths(
     from hinav.viz.plots import draw_world
 
     first = next(iter(logs.values()))
-    scn = _world(first)
+    scn = stored_world(first)
     t_max = max(float(lg.columns["t"][-1]) if len(lg.columns["t"]) else 0.0 for lg in logs.values())
     x0, y0, x1, y1 = scn.world.bounds
     aspect = (y1 - y0) / max(x1 - x0, 1e-9)
@@ -166,11 +162,11 @@ def _paths(
     ax.set_title(f"{title} ({suite}, trial {trial})", fontsize=9)
     ax.legend(loc="best", fontsize=7, framealpha=0.85)
     fig.tight_layout()
-    path = _save(fig, out / f"{key}.png")
-    return Figure(key, title, suite, path, f"Trial {trial}.{_missing_note(missing)}")
+    path = save(fig, out / f"{key}.png")
+    return Figure(key, title, suite, path, f"Trial {trial}.{missing_logs_note(missing)}")
 
 
-def _save(fig: Any, path: FsPath) -> FsPath:
+def save(fig: Any, path: FsPath) -> FsPath:
     import matplotlib.pyplot as plt
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -179,7 +175,7 @@ def _save(fig: Any, path: FsPath) -> FsPath:
     return path
 
 
-def _series(
+def series_figure(
     store: Store,
     out: FsPath,
     *,
@@ -189,7 +185,7 @@ def _series(
     methods: Sequence[str],
     columns: Sequence[tuple[str, str]],
 ) -> Figure:
-    trial, logs, missing = _common_logs(store, suite, methods)
+    trial, logs, missing = common_logs(store, suite, methods)
     if trial is None or not logs:
         return Figure(
             key, title, suite, None, f"skipped: no kept log of {suite} ({', '.join(methods)})."
@@ -220,163 +216,13 @@ def _series(
     axes[-1, 0].set_xlabel("t [s]")
     axes[0, 0].set_title(f"{title} ({suite}, trial {trial})", fontsize=9)
     fig.tight_layout()
-    path = _save(fig, out / f"{key}.png")
-    return Figure(key, title, suite, path, f"Trial {trial}.{_missing_note(missing)}")
-
-
-def fig12_planning(store: Store, out: FsPath) -> Figure:
-    """Fig. 12: driven paths (and local paths) of the standard and the improved DWA."""
-    return _paths(
-        store,
-        out,
-        key="fig12_planning_paths",
-        title="Fig. 12 analogue: standard vs improved DWA (+ adaptive MPC)",
-        suite=PLANNING,
-        methods=PLANNING_METHODS,
-        local_paths=True,
-    )
-
-
-def fig13_tracking(store: Store, out: FsPath) -> Figure:
-    """Fig. 13: driven paths of the three trackers behind the improved DWA."""
-    return _paths(
-        store,
-        out,
-        key="fig13_tracking_paths",
-        title="Fig. 13 analogue: PID vs MPC (Np=10) vs adaptive MPC",
-        suite=TRACKING,
-        methods=TRACKING_METHODS,
-    )
-
-
-def fig14_tracking_error(store: Store, out: FsPath) -> Figure:
-    """Fig. 14: tracking error in x and y over time (against the tracked reference)."""
-    return _series(
-        store,
-        out,
-        key="fig14_tracking_error",
-        title="Fig. 14 analogue: tracking error",
-        suite=TRACKING,
-        methods=TRACKING_METHODS,
-        columns=(("err_x", "error x [m]"), ("err_y", "error y [m]")),
-    )
-
-
-def fig15_horizon_solve(store: Store, out: FsPath) -> Figure:
-    """Fig. 15: (a) prediction horizon over time, (b) distribution of the MPC solve time."""
-    key, title = "fig15_horizon_solve_time", "Fig. 15 analogue: horizon and solve time"
-    methods = TRACKING_METHODS[1:]
-    trial, logs, missing = _common_logs(store, TRACKING, methods)
-    with_np = {m: lg for m, lg in logs.items() if "np" in lg.columns}
-    with_solve = {m: lg for m, lg in logs.items() if "solve_ms" in lg.timing}
-    if not with_np and not with_solve:
-        return Figure(
-            key,
-            title,
-            TRACKING,
-            None,
-            "skipped: no kept MPC log with an `np` column or a `solve_ms` timing.",
-        )
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 3.8), dpi=110)
-    for i, m in enumerate(methods):
-        if m in with_np:
-            lg = with_np[m]
-            ax_a.step(
-                lg.columns["t"],
-                lg.columns["np"],
-                where="post",
-                lw=0.9,
-                color=COLORS[i + 1],
-                label=m,
-            )
-    ax_a.set_xlabel("t [s]")
-    ax_a.set_ylabel("prediction horizon Np [-]")
-    ax_a.set_title("(a) prediction horizon", fontsize=9)
-    ax_a.grid(alpha=0.3)
-    if with_np:
-        ax_a.legend(fontsize=7)
-    data, labels = [], []
-    for m in methods:
-        if m in with_solve:
-            v = with_solve[m].timing["solve_ms"]
-            data.append(v[np.isfinite(v)])
-            labels.append(m)
-    if data:
-        ax_b.boxplot(data, showmeans=True)
-        ax_b.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
-    ax_b.set_ylabel("solve time [ms]")
-    ax_b.set_title("(b) MPC solve time per cycle", fontsize=9)
-    ax_b.grid(alpha=0.3)
-    fig.suptitle(f"{title} ({TRACKING}, trial {trial})", fontsize=9)
-    fig.tight_layout()
-    path = _save(fig, out / f"{key}.png")
-    notes = _missing_note(missing)
-    if not with_np:
-        notes += " No `np` column: panel (a) empty."
-    if not with_solve:
-        notes += " No `solve_ms` timing: panel (b) empty."
-    return Figure(key, title, TRACKING, path, f"Trial {trial}.{notes}")
-
-
-def fig19_scene1(store: Store, out: FsPath) -> Figure:
-    """Fig. 19: scene I, passing between two obstacles and bypassing the third."""
-    return _paths(
-        store,
-        out,
-        key="fig19_scene1",
-        title="Fig. 19 analogue: scene I",
-        suite=SCENE1,
-        methods=PLANNING_METHODS,
-        local_paths=True,
-    )
-
-
-def fig21_scene2(store: Store, out: FsPath) -> Figure:
-    """Fig. 21: scene II, the robot and the walking person at six instants."""
-    return _paths(
-        store,
-        out,
-        key="fig21_scene2",
-        title="Fig. 21 analogue: scene II",
-        suite=SCENE2,
-        methods=SCENE2_METHODS,
-        moving_snapshots=True,
-    )
-
-
-def fig22_scene2_error(store: Store, out: FsPath) -> Figure:
-    """Fig. 22: scene II tracking error in x and y over time."""
-    return _series(
-        store,
-        out,
-        key="fig22_scene2_error",
-        title="Fig. 22 analogue: scene II tracking error",
-        suite=SCENE2,
-        methods=SCENE2_METHODS,
-        columns=(("err_x", "error x [m]"), ("err_y", "error y [m]")),
-    )
-
-
-FIGURES: tuple[tuple[str, Callable[[Store, FsPath], Figure]], ...] = (
-    (PLANNING, fig12_planning),
-    (TRACKING, fig13_tracking),
-    (TRACKING, fig14_tracking_error),
-    (TRACKING, fig15_horizon_solve),
-    (SCENE1, fig19_scene1),
-    (SCENE2, fig21_scene2),
-    (SCENE2, fig22_scene2_error),
-)
-"""(suite, figure function) of every report figure, in the paper's order."""
+    path = save(fig, out / f"{key}.png")
+    return Figure(key, title, suite, path, f"Trial {trial}.{missing_logs_note(missing)}")
 
 
 def suite_paths(store: Store, out: FsPath, suite: str, methods: Sequence[str]) -> Figure:
     """The driven paths of every method of any suite (for suites without a paper figure)."""
-    return _paths(
+    return paths_figure(
         store,
         out,
         key=f"paths_{suite}",
@@ -387,14 +233,13 @@ def suite_paths(store: Store, out: FsPath, suite: str, methods: Sequence[str]) -
 
 
 __all__ = [
-    "FIGURES",
+    "COLORS",
     "Figure",
-    "fig12_planning",
-    "fig13_tracking",
-    "fig14_tracking_error",
-    "fig15_horizon_solve",
-    "fig19_scene1",
-    "fig21_scene2",
-    "fig22_scene2_error",
+    "common_logs",
+    "missing_logs_note",
+    "paths_figure",
+    "save",
+    "series_figure",
+    "stored_world",
     "suite_paths",
 ]

@@ -1,0 +1,290 @@
+"""Suite ``mrpb``: MRPB 1.0's static and partially-unknown start/goal tests.
+
+It reads the shared data folder at run time (:func:`hinav.io.barn.shared_data_dir`,
+``$HINAV_DATA_DIR`` or ``../shared/data``); hinav ships none of it. A missing or malformed
+dataset file makes each trial an ``error`` row whose message names the file.
+
+Trial ``k`` (``hinav bench mrpb [--worlds maze,office02]``) is the ``k``-th available test
+of ``mrpb_start_goal.csv`` (25 of 32; the 7 tests of the three dynamic scenes are not
+available: their pedestrians move only as Gazebo plugins). The 10 cm maps; static scenes
+use the map as the true world *and* the prior; the partially-unknown scenes use the full
+map as the world (``world.map``) and the partial one as the planner's prior
+(``world.prior_map``); unknown cells of the true map are obstacles. No global path is
+given: it is planned by A* on the prior (:func:`~hinav.scenario.stack.resolve_global_path`).
+Robot: the paper's robot (:data:`~hinav.bench.profiles.PAPER_ROBOT`: a 0.15 m disc,
+0.3 m/s, margin 0.1 m, the project's 5 m lidar). MRPB's own robot
+(:data:`~hinav.bench.profiles.PIONEER`: ``robot_radius: 0.25`` in its
+``costmap_common_params.yaml``; ``max_vel_x 0.55, max_rot_vel 1.0, acc_lim_x 2.5,
+acc_lim_theta 3.2`` in ``dwa_local_planner_params.yaml``; ``footprint_padding: 0.01``) does
+not fit the scenes with hinav's margins: the widest route of 24 of the 25 tests passes a
+door or corridor whose walls are 0.35 m from its centre line (office01add-2: 0.25 m), which
+leaves a 0.25 m disc exactly its 0.1 m margin and none of the 0.05 m the planning layer
+needs on top to leave avoidance mode or to generate a local path.
+``MrpbTests(profile="pioneer")`` runs it anyway. Goal tolerance 0.2 m (MRPB's
+``xy_goal_tolerance``; the goal yaw is not required), 600 s limit, the default progress
+checker (0.3 m in 20 s, else ``stuck``).
+
+MRPB's metrics (``doc/main.pdf``) map to hinav's as: ``d_o`` -> ``mrpb_d_o`` (min over
+cycles of the robot *centre*'s distance to the nearest obstacle cell of the true map, as
+MRPB's ``obs_dist_calculator``; ``min_clearance_m`` is the footprint's); ``p_o`` ->
+``mrpb_p_o`` (MRPB's ``computeSafety`` with ``d_safe`` = radius + margin + half a cell =
+0.30 m, :func:`mrpb_d_safe`);
+``T`` -> ``time_s``; ``C`` -> the ``control_ms_mean`` timing (planning layer + tracker per
+cycle); ``f_ps`` -> ``path_smoothness``; ``f_vs`` -> ``velocity_smoothness``.
+
+Methods: :func:`~hinav.bench.profiles.stacks` without a robot profile (the scenario's,
+the paper's robot). The report tabulates MRPB's six metrics per method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any, Final
+
+import numpy as np
+
+from hinav.bench.profiles import PROFILES
+from hinav.bench.profiles import stacks as _stacks
+from hinav.bench.suite import SUITES, Suite
+from hinav.bench.tables import fmt_rate, fmt_stat
+from hinav.bench.tables import md_table as _md_table
+from hinav.errors import InputError
+from hinav.io import mrpb
+
+if TYPE_CHECKING:
+    from hinav.scenario.spec import Scenario
+    from hinav.sim.episode import EpisodeResult
+
+
+@lru_cache(maxsize=1)
+def _mrpb_tests() -> tuple[mrpb.MrpbTest, ...]:
+    return tuple(mrpb.load_tests())
+
+
+def parse_scenes(text: str) -> tuple[str, ...]:
+    """MRPB scene names ``a,b,c`` (static or partially unknown).
+
+    Raises:
+        InputError: An unknown or dynamic scene, or no scene.
+    """
+    scenes = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not scenes:
+        raise InputError(f"{text!r} selects no scene", field="--worlds")
+    for s in scenes:
+        try:
+            kind = mrpb.scene_kind(s)
+        except InputError as exc:
+            raise InputError(exc.reason, field="--worlds") from None
+        if kind == "dynamic":
+            raise InputError(
+                f"MRPB scene {s!r} is dynamic: not available (Gazebo-only pedestrians)",
+                field="--worlds",
+            )
+    return scenes
+
+
+def mrpb_d_safe(scenario: Scenario) -> float:
+    """MRPB's ``d_safe`` [m]: the robot's circumscribed radius, its safety margin and half a
+    map cell (0.30 m for the paper's robot on the 10 cm maps).
+
+    MRPB's ``d`` runs from the robot's centre to the nearest obstacle cell's *centre*
+    (OpenCV's distance transform on the costmap), so ``d < d_safe`` is the footprint within
+    its safety margin of an obstacle cell's edge: the time the planners let the margin go.
+    """
+    grid = scenario.world.grid
+    half_cell = 0.5 * grid.resolution if grid is not None else 0.0
+    robot = scenario.robot
+    return float(robot.footprint.circumscribed_radius + robot.safety_margin + half_cell)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MrpbTests:
+    """MRPB's available start/goal tests as a world generator (module docstring).
+
+    Attributes:
+        scenes: Restrict to these scenes (``None``: every available test).
+        resolution: Map set, ``10cm`` (MRPB's default) or ``5cm``.
+        profile: Name of the robot profile (:data:`PROFILES`).
+    """
+
+    name: str = "mrpb"
+    version: int = 1
+    scenes: tuple[str, ...] | None = None
+    resolution: str = "10cm"
+    profile: str = "paper"
+
+    def params(self) -> dict[str, Any]:
+        return {
+            "scenes": None if self.scenes is None else list(self.scenes),
+            "resolution": self.resolution,
+            "profile": self.profile,
+            "robot": PROFILES[self.profile].robot,
+        }
+
+    def tests(self) -> list[mrpb.MrpbTest]:
+        """The selected available tests, in file order."""
+        out = [t for t in _mrpb_tests() if t.available]
+        if self.scenes is not None:
+            out = [t for t in out if t.scene in self.scenes]
+        return out
+
+    def spec(self, trial: int, seed: int) -> dict[str, Any]:
+        tests = self.tests()
+        if not 0 <= trial < len(tests):
+            raise InputError(
+                f"trial {trial} is beyond the {len(tests)} selected MRPB tests", field="trial"
+            )
+        t = tests[trial]
+        world_map = str(mrpb.map_yaml(t.world_scene, self.resolution))
+        world: dict[str, Any] = {"map": world_map, "unknown_is_occupied": True}
+        if t.kind == "partially_unknown":
+            world["prior_map"] = str(mrpb.map_yaml(t.prior_scene, self.resolution))
+        return {
+            "name": f"mrpb-{t.name}",
+            "description": f"MRPB {t.kind} scene {t.scene}, test {t.test}.",
+            **PROFILES[self.profile].sections(),
+            "start": [round(float(v), 6) for v in t.start],
+            "goal": [round(float(v), 6) for v in t.goal[:2]],
+            "world": world,
+            "sim": {"dt": 0.02, "control_period": 0.1, "max_time": 600.0, "goal_tolerance": 0.2},
+            "seed": int(seed),
+        }
+
+
+def select_mrpb(suite: Suite, text: str) -> Suite:
+    """``mrpb[SCENES]``: the suite on the tests of the listed scenes."""
+    scenes = parse_scenes(text)
+    gen = suite.generator
+    assert isinstance(gen, MrpbTests)
+    selected = replace(gen, scenes=scenes)
+    try:
+        n = len(selected.tests())
+    except InputError:
+        n = suite.default_trials  # data absent: the trials will report it
+    return replace(suite, generator=selected, default_trials=max(n, 1))
+
+
+def mrpb_safety(t: np.ndarray, d: np.ndarray, d_safe: float) -> float:
+    """MRPB's ``p_o`` [%] exactly as ``doc/metrics.cpp`` (``computeSafety``) computes it.
+
+    Runs of consecutive samples with ``d < d_safe`` count from their first to their last
+    timestamp (a lone sample counts 0; a run still open at the last sample is not
+    counted), divided by ``t_N - t_1``.
+
+    Args:
+        t: ``(N,)`` timestamps [s].
+        d: ``(N,)`` distances to the closest obstacle [m].
+        d_safe: Safety distance [m].
+    """
+    if len(t) < 2 or t[-1] <= t[0]:
+        return 0.0
+    total = 0.0
+    start = end = None
+    for ti, di in zip(t.tolist(), d.tolist(), strict=True):
+        if di < d_safe:
+            if start is None:
+                start = ti
+            else:
+                end = ti
+        else:
+            if end is not None and start is not None:
+                total += end - start
+            start = end = None
+    return float(100.0 * total / (t[-1] - t[0]))
+
+
+def mrpb_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any]:
+    """MRPB's metrics that hinav's episode metrics do not have (module docstring)."""
+    from hinav.core.distance import DistanceField
+
+    grid = scenario.world.grid
+    assert grid is not None
+    xy = np.column_stack([result.log["x"], result.log["y"]])
+    d = DistanceField(grid).query(xy) if len(xy) else np.zeros(0)
+    # DistanceField measures to the cell's edge; MRPB measures centre to centre.
+    d = d + 0.5 * grid.resolution
+    t = np.asarray(result.log["t"], dtype=float)
+    d_safe = mrpb_d_safe(scenario)
+    return {
+        "mrpb_d_o": float(np.min(d)) if len(d) else None,
+        "mrpb_p_o": mrpb_safety(t, d, d_safe),
+        "mrpb_d_safe": d_safe,
+        "global_path_length_m": float(result.global_path.length),
+    }
+
+
+MRPB_COLUMNS: Final = (
+    ("d_o [m]", "metrics", "mrpb_d_o"),
+    ("p_o [%]", "metrics", "mrpb_p_o"),
+    ("T [s]", "metrics", "time_s"),
+    ("C [ms]", "timings", "control_ms_mean"),
+    ("f_ps [m²]", "metrics", "path_smoothness"),
+    ("f_vs [m/s²]", "metrics", "velocity_smoothness"),
+)
+
+
+def mrpb_report(summary: dict[str, Any]) -> list[str]:
+    """The MRPB section of report.md: MRPB's six metrics per method."""
+    lines = [
+        "### MRPB 1.0 metrics",
+        "",
+        "Over the completed runs (mean ± 95 % CI) and, in brackets, the successful ones' "
+        f"mean. d_o: least centre-to-obstacle distance; p_o: MRPB's share of time with "
+        "d < d_safe (radius + margin + half a cell: 0.30 m for the paper's robot, the "
+        "footprint within its margin of an obstacle); T: travel time; "
+        "C: planning layer + tracker "
+        "time per cycle (wall clock, this machine); f_ps, f_vs: path and velocity "
+        "smoothness. Not available: the 7 tests of the dynamic scenes "
+        f"({', '.join(mrpb.DYNAMIC_SCENES)}): their pedestrians exist only as Gazebo plugins.",
+        "",
+    ]
+    header = ["method", "success (95 % CI)", *[c[0] for c in MRPB_COLUMNS]]
+    rows = []
+    for name, m in summary["methods"].items():
+        row = [f"`{name}`", fmt_rate(m["success_rate"])]
+        for _, attr, key in MRPB_COLUMNS:
+            ok = m.get(f"{attr}_successful", {}).get(key) if attr == "metrics" else None
+            cell = fmt_stat(m.get(attr, {}).get(key), show_n=False)
+            if ok is not None and ok.get("mean") is not None:
+                cell += f" [{ok['mean']:.3g}]"
+            row.append(cell)
+        rows.append(row)
+    return lines + _md_table(header, rows)
+
+
+SUITES.register("mrpb")(
+    Suite(
+        name="mrpb",
+        description="MRPB 1.0: 25 static / partially-unknown start-goal tests on the 10 cm "
+        "maps, MRPB's metrics; --worlds scene,scene",
+        default_trials=25,
+        methods=_stacks(None),
+        generator=MrpbTests(),
+        metrics=(
+            "success",
+            "mrpb_d_o",
+            "mrpb_p_o",
+            "time_s",
+            "path_smoothness",
+            "velocity_smoothness",
+            "min_clearance_m",
+        ),
+        extra_metrics=mrpb_metrics,
+        estimated_s=15.0,
+        select=select_mrpb,
+        report=mrpb_report,
+    )
+)
+
+
+__all__ = [
+    "MRPB_COLUMNS",
+    "MrpbTests",
+    "mrpb_d_safe",
+    "mrpb_metrics",
+    "mrpb_report",
+    "mrpb_safety",
+    "parse_scenes",
+    "select_mrpb",
+]
