@@ -102,7 +102,7 @@ PIONEER: Final = RobotProfile(
     },
     sensor=dict(SENSOR_SPEC),
 )
-"""The Pioneer-like robot of MRPB's configuration (module docstring)."""
+"""The Pioneer-like robot of MRPB's configuration (:mod:`hinav.bench.suites.mrpb`)."""
 
 DWA_DIRECT_PARAMS: Final = {"dwa": {"predict_time": 2.0, "v_samples": 6, "w_samples": 20}}
 """dwa-direct as move_base's TrajectoryPlannerROS in BARN: sim_time 2 s, 6 x 20 samples."""
@@ -118,9 +118,8 @@ circles (two of radius 0.196 m) along the path is then 0.094-0.20 m over the 300
 hysteresis band (``exit_margin``) needed to leave avoidance mode, and less than the margin
 plus the ``extra_margin`` that DWA local paths must keep. Once in avoidance there (a
 cylinder seen close, a phantom moving track), the layer could neither return to the global
-path nor generate a local path, and stood still until the time limit (worlds 80, 114, 181,
-220, 271, 278 of a full run with the defaults). 2 cm bands fit the Jackal into BARN's
-passages with its full 0.1 m margin.
+path nor generate a local path, and would stand still until the time limit. 2 cm bands
+fit the Jackal into BARN's passages with its full 0.1 m margin.
 """
 
 

@@ -13,8 +13,7 @@ traversable (no corner cutting), so the segment between the two centres never to
 blocked cell. The search is an exact single-source Dijkstra
 (``scipy.sparse.csgraph.dijkstra``, compiled) over the whole graph, built in CSR form with
 vectorised numpy: it returns a minimum-cost cell path, of the same cost as an A* with the
-admissible octile heuristic would. On a 1000 x 1000 grid the build plus the search take
-about 0.3 s, where a pure-Python heapq A* takes 1 to 4 s.
+admissible octile heuristic would. (``hinav perf`` times it, ``global_plan_1000``.)
 
 **Smoothing.** The raw polyline (start, cell centres, goal) is first shortened by greedy
 line-of-sight shortcuts: a shortcut is taken only if it enters no blocked cell and its

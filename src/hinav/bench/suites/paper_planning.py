@@ -396,7 +396,7 @@ SUITES.register(NAME)(
         name=NAME,
         description="§4.1/Table 2: standard vs improved DWA (+ adaptive MPC), 20 random "
         "obstacle fields along a ~100 m route",
-        default_trials=20,  # the paper's protocol; 40 episodes ~ 400 core-s (module doc)
+        default_trials=20,  # the paper's protocol: the largest share of `bench all`'s budget
         methods=(stack("dwa", "adaptive-mpc"), stack("improved-dwa", "adaptive-mpc")),
         generator=ROUTES,
         metrics=(

@@ -232,8 +232,8 @@ SUITES.register(NAME)(
         name=NAME,
         description="§4.2/Table 3: improved DWA with PID, MPC (Np=10) and adaptive MPC on "
         "the same worlds",
-        # The paper shows one run. 4 trials x 3 methods ~ 120 core-s keeps `bench all`
-        # within ~5 min (module doc) and still gives a t-interval (t_0.975,3 = 3.18); with
+        # The paper shows one run. 4 trials x 3 methods keep `bench all` within its
+        # budget (module docstring) and still give a t-interval (t_0.975,3 = 3.18); with
         # the same seed these are the worlds of paper-planning's first 4 trials.
         default_trials=4,
         methods=(
