@@ -106,5 +106,18 @@ def test_measurements_are_written_and_merged(tmp_path: Path) -> None:
     assert text.index("begin: other") < text.index("begin: smoke") < text.index("begin: perf")
     assert "| `none+pid` | 1 | 100 % (1/1)" in text
     assert "| `dwa_cycle` | 1.5 | – | – | 3 |" in text
-    build_report(out, figures=False, measurements=target)  # idempotent
+    # the same through the CLI: idempotent, and the file is named in the output
+    import typer
+    from typer.testing import CliRunner
+
+    from hinav.bench.commands import report
+
+    app = typer.Typer(add_completion=False)
+    app.command("report")(report)
+    app.command("other")(lambda: None)  # two commands: `report` stays a subcommand
+    res = CliRunner().invoke(
+        app, ["report", str(out), "--no-figures", "--measurements", str(target)]
+    )
+    assert res.exit_code == 0, res.output
+    assert "measurements.md" in res.output.replace("\n", "")  # rich wraps long paths
     assert target.read_text() == text
