@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -20,9 +21,18 @@ from rich.console import Console
 from rich.table import Table
 
 from hinav.config import MAX_SEED
-from hinav.errors import EXIT_FAILED, EXIT_INVALID, EXIT_OK, HinavError, InputError
+from hinav.errors import (
+    EXIT_FAILED,
+    EXIT_INVALID,
+    EXIT_OK,
+    EXIT_TERMINATED,
+    HinavError,
+    InputError,
+    Terminated,
+)
 
 EXIT_INTERNAL = 3
+EXIT_INTERRUPTED = 130
 
 app = typer.Typer(
     name="hinav",
@@ -697,6 +707,16 @@ def main() -> None:
     input (one line naming the file or option and the field), 3 an internal error (a bug in
     hinav: please report it with the command and ``HINAV_DEBUG=1``'s traceback).
     """
+    terminated = False
+
+    def on_sigterm(signum: int, frame: object) -> None:
+        # SIGTERM (timeout, CI, cluster schedulers) unwinds as Ctrl-C does: a sweep's
+        # worker pool is shut down with it and the store keeps every finished trial
+        nonlocal terminated
+        terminated = True
+        raise Terminated
+
+    signal.signal(signal.SIGTERM, on_sigterm)
     try:
         code = app(standalone_mode=False, prog_name="hinav")
     except InputError as exc:  # pragma: no cover - commands handle their own
@@ -705,9 +725,8 @@ def main() -> None:
     except _ClickException as exc:
         error_line(_usage_line(exc))
         sys.exit(EXIT_INVALID)
-    except (KeyboardInterrupt, typer.Abort):
-        err_console.print("hinav: interrupted")
-        sys.exit(130)
+    except (KeyboardInterrupt, typer.Abort):  # click turns Ctrl-C into Abort or code 130
+        code = EXIT_INTERRUPTED
     except Exception as exc:
         if os.environ.get("HINAV_DEBUG"):
             raise
@@ -716,6 +735,11 @@ def main() -> None:
             "please report it with the command line and the traceback HINAV_DEBUG=1 prints"
         )
         sys.exit(EXIT_INTERNAL)
+    if terminated:
+        error_line("hinav: terminated (SIGTERM); a sweep finishes with --resume")
+        sys.exit(EXIT_TERMINATED)
+    if code == EXIT_INTERRUPTED:
+        error_line("hinav: interrupted; a sweep finishes with --resume")
     sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 

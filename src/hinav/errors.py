@@ -11,6 +11,8 @@ from pathlib import Path
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_INVALID = 2
+EXIT_TERMINATED = 143
+"""A command stopped by SIGTERM (128 + 15); Ctrl-C gives 130."""
 
 
 class HinavError(Exception):
@@ -37,3 +39,7 @@ class PlanningError(HinavError):
 
 class NumericalError(HinavError):
     """A state or command that is not finite where a finite value is required."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM during a long command (a benchmark sweep): stop like Ctrl-C, exit 143."""

@@ -136,7 +136,7 @@ def bench(
         suites = resolve_suites(suite if worlds is None else f"{suite}[{worlds}]")
         require_safety(suites, seed if isinstance(seed, int) and seed >= 0 else 0)
         out_dir = out if out is not None else FsPath("out") / "bench" / suite
-        result = run_suite(
+        result = run_suite(  # SIGTERM unwinds as Ctrl-C does (hinav.cli.main)
             suites,
             trials=trials,
             jobs=jobs if jobs is not None else max(os.cpu_count() or 1, 1),

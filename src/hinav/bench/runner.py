@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import os
 import socket
+import threading
 import time
 import uuid
 from collections.abc import Iterable, Iterator, Sequence
@@ -207,6 +208,41 @@ def run_trial(task: TrialTask) -> TrialRecord:
 # ============================================================================ executors
 
 
+_WATCHED_PARENT: int | None = None
+
+
+def _watch_parent() -> None:
+    """In a worker process: end it when the process that started the sweep is gone.
+
+    A sweep killed with SIGKILL cannot stop its workers itself; each worker polls its
+    parent and exits as soon as it is re-parented (the sweep's store keeps every finished
+    trial, so ``--resume`` finishes the sweep).
+    """
+    global _WATCHED_PARENT
+    parent = os.getppid()
+    if parent == _WATCHED_PARENT:
+        return
+    _WATCHED_PARENT = parent
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(EXIT_ORPHANED)
+
+    threading.Thread(target=watch, name="hinav-parent-watch", daemon=True).start()
+
+
+PARENT_POLL_S = 0.25
+"""[s] How often a worker checks that the sweep's process is alive."""
+EXIT_ORPHANED = 70
+"""Exit status of a worker whose sweep process died."""
+
+
+def _worker_trial(task: TrialTask) -> TrialRecord:
+    _watch_parent()
+    return run_trial(task)
+
+
 def _joblib_map(tasks: Sequence[TrialTask], jobs: int) -> Iterator[TrialRecord]:
     from joblib import Parallel, delayed
 
@@ -217,7 +253,7 @@ def _joblib_map(tasks: Sequence[TrialTask], jobs: int) -> Iterator[TrialRecord]:
         batch_size=1,
         pre_dispatch="2*n_jobs",
     )
-    yield from parallel(delayed(run_trial)(t) for t in tasks)
+    yield from parallel(delayed(_worker_trial)(t) for t in tasks)
 
 
 def _dask_map(tasks: Sequence[TrialTask], address: str) -> Iterator[TrialRecord]:
@@ -363,7 +399,16 @@ def run_suite(
     keep_logs = _check_int("--keep-logs", keep_logs, 0)
     out = FsPath(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source=out)
+        raise InputError("exists and is not a directory", source=out, field="--out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".hinav-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(
+            f"cannot write into this directory ({exc.strerror or exc})", source=out, field="--out"
+        ) from None
     store_file = out / STORE_NAME
     result = SweepResult(out_dir=out, suites=[s.name for s in suites])
     t_start = time.perf_counter()
@@ -377,6 +422,8 @@ def run_suite(
                 source=out,
             )
     with Store(store_file) as store:
+        if resume:
+            _same_sweep(store, suites, out)
         todo: list[TrialTask] = []
         early: list[TrialRecord] = []
         for s in suites:
@@ -420,6 +467,38 @@ def run_suite(
         _sweep(store, early, todo, result, jobs=jobs, scheduler=scheduler, progress=progress)
     result.wall_s = time.perf_counter() - t_start
     return result
+
+
+def _same_sweep(store: Store, suites: Sequence[Suite], out: FsPath) -> None:
+    """A resumed sweep is the stored one: the same suites, methods and parameters (the
+    seed is checked per suite by the caller); never a mixed store."""
+    stored = set(store.suites())
+    if not stored:
+        return
+    wanted = {s.name for s in suites}
+    if stored != wanted:
+        raise InputError(
+            f"holds the sweep of {', '.join(sorted(stored))}, not of {', '.join(sorted(wanted))}"
+            "; resume with the same suite or choose another --out",
+            source=out,
+        )
+    for s in suites:
+        methods = store.methods(s.name)
+        for m in s.methods:
+            hashes = methods.pop(m.name, set())
+            if hashes and hashes != {s.config_hash(m)}:
+                raise InputError(
+                    f"suite {s.name!r}, method {m.name!r} was stored with other parameters "
+                    "(the suite's worlds or the method's stack changed since); finish it with "
+                    "the hinav that started it or choose another --out",
+                    source=out,
+                )
+        if methods:
+            raise InputError(
+                f"suite {s.name!r} holds methods this suite no longer has "
+                f"({', '.join(sorted(methods))}); choose another --out",
+                source=out,
+            )
 
 
 def _sweep(

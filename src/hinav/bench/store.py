@@ -281,8 +281,11 @@ class Store:
     def __init__(self, path: str | FsPath) -> None:
         self.path = FsPath(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        existed = self.path.is_file() and self.path.stat().st_size > 0
         try:
             self._db = sqlite3.connect(str(self.path), timeout=30.0)
+            if existed:
+                self._check_integrity()
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.executescript(_SCHEMA)
@@ -305,6 +308,28 @@ class Store:
                 )
         except sqlite3.DatabaseError as exc:
             raise InputError(f"not a hinav results store ({exc})", source=self.path) from None
+
+    def _check_integrity(self) -> None:
+        """Refuse a damaged file before anything resumes or reports from it."""
+        rows = self._db.execute("PRAGMA quick_check").fetchall()
+        if [tuple(r) for r in rows] != [("ok",)]:
+            first = " ".join(str(rows[0][0]).split())[:80] if rows else "no answer"
+            self._db.close()
+            raise InputError(
+                f"the results store is damaged (sqlite: {first}); start a new sweep in "
+                "another --out",
+                source=self.path,
+            )
+
+    def methods(self, suite: str) -> dict[str, set[str]]:
+        """``method -> {config_hash}`` of the stored trials of ``suite``."""
+        cur = self._db.execute(
+            "SELECT DISTINCT method, config_hash FROM trials WHERE suite = ?", (suite,)
+        )
+        out: dict[str, set[str]] = {}
+        for m, h in cur.fetchall():
+            out.setdefault(str(m), set()).add(str(h))
+        return out
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
