@@ -76,7 +76,7 @@ def run(
     controller: Annotated[str | None, typer.Option(help="Tracker (see `hinav list`).")] = None,
     subgoal: Annotated[
         str | None,
-        typer.Option(help="Sub-goal rule of a DWA planner: fixed or adaptive (ablations)."),
+        typer.Option(help="Sub-goal selector of a DWA planner (see `hinav list`; ablations)."),
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Random seed (default: the scenario's).")] = None,
     out: Annotated[
@@ -121,8 +121,11 @@ def run(
         out_dir = out if out is not None else FsPath("out") / scn.name
         planner_params = None
         if subgoal is not None:
-            if subgoal not in ("fixed", "adaptive"):
-                raise InputError(f"must be fixed or adaptive, not {subgoal!r}", field="--subgoal")
+            from hinav.planning.subgoal import SUBGOALS
+
+            if subgoal not in SUBGOALS:
+                known = " or ".join(SUBGOALS.names())
+                raise InputError(f"must be {known}, not {subgoal!r}", field="--subgoal")
             planner_params = {"subgoal": subgoal}
         result = run_episode(
             scn,
@@ -440,14 +443,18 @@ def ros2(
 def list_components() -> None:
     """Name the planners, controllers and built-in scenarios."""
     from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.planning.subgoal import SUBGOALS
+    from hinav.registry import Registry
     from hinav.scenario.spec import builtin_scenarios
     from hinav.scenario.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER, load_components
 
     load_components()
-    for title, reg, default in (
+    registries: tuple[tuple[str, Registry[Any], str | None], ...] = (
         ("planners (--planner)", PLANNERS, DEFAULT_PLANNER),
         ("controllers (--controller)", CONTROLLERS, DEFAULT_CONTROLLER),
-    ):
+        ("sub-goal selectors (--subgoal)", SUBGOALS, None),
+    )
+    for title, reg, default in registries:
         table = Table(title=title, title_justify="left")
         table.add_column("name")
         table.add_column("description")

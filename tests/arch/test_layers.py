@@ -35,7 +35,7 @@ LAYER_OF = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 MAX_LINES = 600
 TO_SPLIT = frozenset(
     {"bench/public.py", "bench/report.py", "bench/suites.py", "io/mapio.py", "nav/safety.py",
-     "planning/dwa.py", "planning/layer.py"}
+     "planning/layer.py"}
 )  # fmt: skip
 """Files still over the limit while the restructuring is under way; must end empty."""
 

@@ -18,6 +18,7 @@ from hinav.io.nav2params import (
 )
 from hinav.io.yamlio import parse_yaml
 from hinav.scenario.nav2 import load_scenario_with_nav2
+from hinav.scenario.spec import PlannerSpec
 
 # nav2's documented defaults (nav2_bringup's nav2_params.yaml, DWB configuration guide),
 # with a few values changed so that the mapping is visible.
@@ -271,9 +272,20 @@ def test_overlay_on_a_scenario(nav2_file: Path) -> None:
     data, notes = overlay({"sim": {"dt": 0.02}}, {"sim": {"control_period": 0.05}})
     assert data["sim"]["dt"] == pytest.approx(0.05 / 3)
     assert notes and "sim.dt" in notes[0]
-    data, notes = overlay({"planner": {"name": "none"}}, {"planner": {"dwa": {"v_samples": 3}}})
+    mapped = {"planner": {"dwa": {"v_samples": 3}}}
+    keys = PlannerSpec.parameters_of
+    data, notes = overlay({"planner": {"name": "none"}}, mapped, planner_keys=keys)
     assert "planner" not in data or "dwa" not in data["planner"]
-    assert notes
+    assert notes == [
+        "planner 'none' has no dwa parameters: the DWB sampling keys (planner.dwa.*) are not used"
+    ]
+    # any planner whose registered config takes a dwa section gets the sampling keys
+    for name in ("dwa", "improved-dwa", None):
+        scn = {"planner": {"name": name}} if name else {}
+        data, notes = overlay(scn, mapped, planner_keys=keys)
+        assert data["planner"]["dwa"] == {"v_samples": 3} and not notes
+    data, notes = overlay({}, mapped, planner="nope", planner_keys=keys)
+    assert "planner" not in data and notes
 
 
 def _stub_distance(points: np.ndarray) -> float:

@@ -64,7 +64,11 @@ class DWADirectTracker:
         )
 
 
-@CONTROLLERS.register("dwa-direct", help="Textbook DWA: its best (v, omega) drives the robot")
+@CONTROLLERS.register(
+    "dwa-direct",
+    help="Textbook DWA: its best (v, omega) drives the robot",
+    config=DWADirectConfig,
+)
 def make_dwa_direct(params: dict[str, Any], context: StackContext) -> DWADirectTracker:
     config = validate(DWADirectConfig, params, prefix="controller")
     dwa_config = validate(DWAConfig, {"critics": "improved", **config.dwa}, prefix="controller.dwa")

@@ -107,7 +107,11 @@ class PIDTracker:
         )
 
 
-@CONTROLLERS.register("pid", help="The paper's PID baseline (P=1, I=0.001, D=20) on lateral error")
+@CONTROLLERS.register(
+    "pid",
+    help="The paper's PID baseline (P=1, I=0.001, D=20) on lateral error",
+    config=PIDConfig,
+)
 def make_pid(params: dict[str, Any], context: StackContext) -> PIDTracker:
     config = validate(PIDConfig, params, prefix="controller")
     return PIDTracker(config, context.robot.model, context.control_period)

@@ -33,13 +33,15 @@ points, not an inflated local costmap) and every other node of the file.
 
 :func:`hinav.scenario.nav2.load_scenario_with_nav2` overlays the mapped values on a scenario
 file before it is validated, so a mapped value out of hinav's range is a one-line error
-naming its path.
+naming its path. The ``planner.dwa`` keys go to whichever planner runs if its registered
+config takes a ``dwa`` section (:func:`overlay`'s ``planner_keys``); no planner is named here.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Collection
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -474,19 +476,27 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-DWA_PLANNERS = ("dwa", "improved-dwa")
+PlannerKeys = Callable[[str | None], Collection[str]]
+"""The top-level parameters a planner takes (its config model's fields), by name (``None``:
+the default planner); the scenario layer answers from the planner registry."""
 
 
 def overlay(
-    scenario_data: dict[str, Any], mapped: dict[str, Any], *, planner: str | None = None
+    scenario_data: dict[str, Any],
+    mapped: dict[str, Any],
+    *,
+    planner: str | None = None,
+    planner_keys: PlannerKeys | None = None,
 ) -> tuple[dict[str, Any], list[str]]:
     """Overlay mapped nav2 values on raw scenario data.
 
     Args:
         scenario_data: The scenario file's parsed YAML.
         mapped: The first result of :func:`map_nav2_params`.
-        planner: The planner that will run (``None``: the scenario's, else the default);
-            the DWA's sampling parameters are applied only to a DWA planner.
+        planner: The planner that will run (``None``: the scenario's, else the default).
+        planner_keys: What that planner takes; a mapped ``planner`` section it does not
+            take (the DWA's sampling parameters for a planner without a DWA) is left out
+            with a warning. ``None``: everything is applied.
 
     Returns:
         ``(data, warnings)``: the new raw scenario data (the ``costmap`` entry is not a
@@ -501,12 +511,22 @@ def overlay(
     if "radius" in robot and isinstance(data.get("robot"), dict):
         data["robot"] = {k: v for k, v in data["robot"].items() if k != "footprint"}
     planner_section = sections.get("planner")
-    if planner_section is not None:
+    if planner_section is not None and planner_keys is not None:
         scn_planner = data.get("planner") if isinstance(data.get("planner"), dict) else {}
-        chosen = planner or (scn_planner or {}).get("name") or "improved-dwa"
-        if chosen not in DWA_PLANNERS:
+        chosen = planner or (scn_planner or {}).get("name")
+        takes = planner_keys(chosen)
+        dropped = [key for key in planner_section if key not in takes]
+        if dropped:
+            kept = {k: v for k, v in planner_section.items() if k not in dropped}
             sections = {k: v for k, v in sections.items() if k != "planner"}
-            warnings.append(f"planner {chosen!r} has no DWA: the DWB sampling keys are not used")
+            if kept:
+                sections["planner"] = kept
+            name = chosen if chosen is not None else "(default)"
+            for key in dropped:
+                warnings.append(
+                    f"planner {name!r} has no {key} parameters: the DWB sampling keys "
+                    f"(planner.{key}.*) are not used"
+                )
     data = _merge(data, sections)
     sim = data.get("sim")
     if isinstance(sim, dict) and "control_period" in sim:
@@ -525,6 +545,7 @@ def overlay(
 
 
 __all__ = [
+    "PlannerKeys",
     "is_nav2_params",
     "load_nav2_params",
     "map_nav2_params",

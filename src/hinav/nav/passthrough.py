@@ -37,6 +37,8 @@ class GlobalOnly:
         return PlanOutput(mode=Mode.NOMINAL, reference=self._ref, trace={} if trace else None)
 
 
-@PLANNERS.register("none", help="No local planning: track the global path only")
+@PLANNERS.register(
+    "none", help="No local planning: track the global path only", config=GlobalOnlyConfig
+)
 def make_global_only(params: dict[str, Any], context: StackContext) -> GlobalOnly:
     return GlobalOnly(validate(GlobalOnlyConfig, params, prefix="planner"), context)

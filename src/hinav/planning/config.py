@@ -1,25 +1,46 @@
-"""The planning layer's parameters (``planner:`` in a scenario)."""
+"""The planning layer's parameters (``planner:`` in a scenario).
+
+The nested sections are typed: ``subgoal`` names a registered sub-goal selector
+(:data:`~hinav.planning.subgoal.SUBGOALS`), ``subgoal_params`` is validated into that
+selector's registered config model and ``dwa`` into :class:`~hinav.planning.dwa.DWAConfig`,
+so a wrong key names its full path (``planner.subgoal_params.radius``). A planner
+registers a subclass that sets its defaults (``default_subgoal``, ``default_critics``).
+"""
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, ClassVar
 
-from pydantic import Field
+from pydantic import Field, SerializeAsAny, ValidationInfo, field_validator
 
-from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt
+from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt, Str
+from hinav.planning.dwa_config import DWAConfig
+from hinav.planning.subgoal import SUBGOALS
 from hinav.planning.tracking import TrackingConfig
 
 
 class PlannerConfig(Config):
     """Parameters of the planning layer (``planner:`` in a scenario)."""
 
-    subgoal: Literal["fixed", "adaptive"] | None = Field(
-        None, description="Sub-goal rule; default: fixed for dwa, adaptive for improved-dwa."
+    default_subgoal: ClassVar[str] = "adaptive"
+    """The sub-goal selector when ``subgoal`` is not given."""
+    default_critics: ClassVar[str] = "improved"
+    """The DWA's critics when ``dwa.critics`` is not given."""
+
+    subgoal: Str | None = Field(
+        None,
+        description="Sub-goal selector (registered name); default: fixed for dwa, adaptive "
+        "for improved-dwa.",
     )
-    subgoal_params: dict[str, Any] = Field(
-        default_factory=dict, description="Parameters of the sub-goal rule."
+    # the defaults are mappings that the validators below turn into the models
+    subgoal_params: SerializeAsAny[Config] = Field(  # type: ignore[assignment]
+        default_factory=dict,
+        description="Parameters of the sub-goal selector (its config).",
     )
-    dwa: dict[str, Any] = Field(default_factory=dict, description="DWA parameters (DWAConfig).")
+    dwa: DWAConfig = Field(  # type: ignore[assignment]
+        default_factory=dict,
+        description="DWA parameters (DWAConfig).",
+    )
     speed: PosFloat | None = Field(None, description="Cruise speed [m/s]; default max_speed.")
     lookahead: PosFloat = Field(3.0, description="Arc length of global path checked ahead [m].")
     exit_margin: NonNegFloat = Field(
@@ -95,3 +116,28 @@ class PlannerConfig(Config):
         "(beyond the paper; false: every scan point is treated as static).",
     )
     tracking: TrackingConfig = Field(default_factory=TrackingConfig)
+
+    @field_validator("subgoal")
+    @classmethod
+    def _known_subgoal(cls, value: str | None) -> str | None:
+        return None if value is None else SUBGOALS.check(value)
+
+    @field_validator("subgoal_params", mode="wrap")
+    @classmethod
+    def _subgoal_params(cls, value: Any, handler: Any, info: ValidationInfo) -> Any:
+        if "subgoal" not in info.data:  # the name was refused: that error is reported
+            return Config()
+        name = info.data["subgoal"] or cls.default_subgoal
+        config = SUBGOALS.validate_config(name, value)
+        return config if config is not None else handler(value)
+
+    @field_validator("dwa", mode="before")
+    @classmethod
+    def _dwa_critics(cls, value: Any) -> Any:
+        if isinstance(value, dict) and "critics" not in value:
+            return {"critics": cls.default_critics, **value}
+        return value
+
+    def selector(self) -> str:
+        """The sub-goal selector in effect: ``subgoal``, else the planner's default."""
+        return self.subgoal or self.default_subgoal

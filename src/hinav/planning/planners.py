@@ -1,4 +1,8 @@
-"""The planners hinav registers: the paper's improved DWA and its standard-DWA baseline."""
+"""The planners hinav registers: the paper's improved DWA and its standard-DWA baseline.
+
+Each registers its config model: :class:`PlannerConfig` with the planner's defaults (the
+sub-goal selector and the DWA's critics).
+"""
 
 from __future__ import annotations
 
@@ -8,24 +12,40 @@ from hinav.config import validate
 from hinav.interfaces.registry import PLANNERS
 from hinav.interfaces.types import StackContext
 from hinav.planning.config import PlannerConfig
-from hinav.planning.dwa import DWAConfig, DWAPlanner
+from hinav.planning.dwa import DWAPlanner
 from hinav.planning.layer import HierarchicalPlanner
 
 
-def _make(name: str, default_subgoal: str, default_critics: str):  # type: ignore[no-untyped-def]
+class ImprovedDWAConfig(PlannerConfig):
+    """``improved-dwa``: adaptive sub-goals, the improved critics (eq. 11)."""
+
+    default_subgoal = "adaptive"
+    default_critics = "improved"
+
+
+class StandardDWAConfig(PlannerConfig):
+    """``dwa``: fixed-interval sub-goals, the standard critics (eq. 5)."""
+
+    default_subgoal = "fixed"
+    default_critics = "standard"
+
+
+def _make(name: str, model: type[PlannerConfig]):  # type: ignore[no-untyped-def]
     def factory(params: dict[str, Any], context: StackContext) -> HierarchicalPlanner:
-        config = validate(PlannerConfig, params, prefix="planner")
-        dwa_params = {"critics": default_critics, **config.dwa}
-        dwa_config = validate(DWAConfig, dwa_params, prefix="planner.dwa")
-        dwa = DWAPlanner(dwa_config, context.robot, context.control_period)
-        return HierarchicalPlanner(name, config, dwa, config.subgoal or default_subgoal, context)
+        config = validate(model, params, prefix="planner")
+        dwa = DWAPlanner(config.dwa, context.robot, context.control_period)
+        return HierarchicalPlanner(name, config, dwa, config.selector(), context)
 
     return factory
 
 
-PLANNERS.register("dwa", help="Standard DWA local paths to fixed-interval sub-goals (baseline)")(
-    _make("dwa", "fixed", "standard")
-)
 PLANNERS.register(
-    "improved-dwa", help="The paper's improved DWA with adaptive sub-goals (proposed)"
-)(_make("improved-dwa", "adaptive", "improved"))
+    "dwa",
+    help="Standard DWA local paths to fixed-interval sub-goals (baseline)",
+    config=StandardDWAConfig,
+)(_make("dwa", StandardDWAConfig))
+PLANNERS.register(
+    "improved-dwa",
+    help="The paper's improved DWA with adaptive sub-goals (proposed)",
+    config=ImprovedDWAConfig,
+)(_make("improved-dwa", ImprovedDWAConfig))

@@ -125,13 +125,21 @@ class SubgoalSelector(Protocol):
 
 
 SUBGOALS: Registry[type[Any]] = Registry("sub-goal selector")
+"""Sub-goal selectors by name (``planner.subgoal``), each registered with its config model
+(``planner.subgoal_params``); a selector class takes its validated config."""
 
 
 class FixedSubgoalConfig(Config):
+    """Parameters of the fixed-interval baseline."""
+
     interval: PosFloat = Field(2.0, description="Delta s: the sub-goal is this far ahead [m].")
 
 
-@SUBGOALS.register("fixed", help="the global-path point a fixed arc length ahead (baseline)")
+@SUBGOALS.register(
+    "fixed",
+    help="the global-path point a fixed arc length ahead (baseline)",
+    config=FixedSubgoalConfig,
+)
 class FixedSubgoal:
     """Baseline: the global-path point ``interval`` ahead of the robot's projection."""
 
@@ -211,7 +219,11 @@ def candidate_costs(
     return {"ob": ob, "dist": dist, "yaw": yaw, "total": total}
 
 
-@SUBGOALS.register("adaptive", help="the paper's adaptive sub-goal selection (eqs. 12-18)")
+@SUBGOALS.register(
+    "adaptive",
+    help="the paper's adaptive sub-goal selection (eqs. 12-18)",
+    config=AdaptiveSubgoalConfig,
+)
 class AdaptiveSubgoal:
     """The paper's selection; see the module docstring."""
 
@@ -312,12 +324,18 @@ class AdaptiveSubgoal:
         )
 
 
-def make_selector(name: str, params: dict[str, Any] | None = None) -> SubgoalSelector:
-    """A selector by registered name with its parameters validated."""
+def make_selector(name: str, params: Any = None) -> SubgoalSelector:
+    """The selector registered as ``name``, built with its config: ``params`` is its
+    registered config model already validated, or a mapping validated into it here."""
     from hinav.config import validate
 
     cls = SUBGOALS.get(name, field="planner.subgoal")
-    cfg_cls = FixedSubgoalConfig if name == "fixed" else AdaptiveSubgoalConfig
-    config = validate(cfg_cls, params or {}, prefix="planner.subgoal_params")
-    selector: SubgoalSelector = cls(config)
+    model = SUBGOALS.config(name)
+    if model is None:
+        selector: SubgoalSelector = cls()
+        return selector
+    config = params if isinstance(params, model) else None
+    if config is None:
+        config = validate(model, params or {}, prefix="planner.subgoal_params")
+    selector = cls(config)
     return selector

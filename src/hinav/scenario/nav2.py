@@ -13,7 +13,13 @@ from typing import Any
 from hinav.errors import InputError
 from hinav.io.nav2params import load_nav2_params, overlay
 from hinav.io.yamlio import read_yaml
-from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario, resolve_scenario
+from hinav.scenario.spec import (
+    PlannerSpec,
+    Scenario,
+    ScenarioSpec,
+    build_scenario,
+    resolve_scenario,
+)
 
 
 def load_scenario_with_nav2(
@@ -38,7 +44,7 @@ def load_scenario_with_nav2(
     raw = read_yaml(path)
     if not isinstance(raw, dict):
         raise InputError("a scenario file must be a YAML mapping", source=path)
-    data, adjust = overlay(raw, mapped, planner=planner)
+    data, adjust = overlay(raw, mapped, planner=planner, planner_keys=PlannerSpec.parameters_of)
     src = f"{path} + {nav2_file}"
     spec = validate(ScenarioSpec, data, source=src)
     scn = build_scenario(spec, source=path)

@@ -30,10 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path as FsPath
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import AllowInfNan, BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import AllowInfNan, Field, Strict, model_validator
 
 from hinav._types import FloatArray
 from hinav.config import (
@@ -59,6 +59,7 @@ from hinav.core.world import (
 from hinav.errors import InputError
 from hinav.io.yamlio import read_yaml
 from hinav.nav.safety import SafetyConfig
+from hinav.scenario.components import ComponentSpec, ControllerSpec, PlannerSpec
 from hinav.scenario.faults import FaultsConfig
 
 MAX_COORDINATE = 1e6
@@ -307,17 +308,6 @@ class GlobalPathSpec(Config):
     spacing: Length = Field(0.05, description="Resampling spacing of the global path [m].")
 
 
-class ComponentSpec(BaseModel):
-    """``planner:`` / ``controller:``: a registered name plus that component's parameters."""
-
-    model_config = ConfigDict(extra="allow", frozen=True)
-    name: Str | None = None
-
-    @property
-    def params(self) -> dict[str, Any]:
-        return dict(self.model_extra or {})
-
-
 class ScenarioSpec(Config):
     """A whole scenario file."""
 
@@ -330,8 +320,8 @@ class ScenarioSpec(Config):
     world: WorldSpec = Field(default_factory=WorldSpec)
     sensor: SensorSpec = Field(default_factory=SensorSpec)
     sim: SimSpec = Field(default_factory=SimSpec)
-    planner: ComponentSpec = Field(default_factory=ComponentSpec)
-    controller: ComponentSpec = Field(default_factory=ComponentSpec)
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    controller: ControllerSpec = Field(default_factory=ControllerSpec)
     safety: SafetyConfig = Field(
         default_factory=SafetyConfig, description="The stack's safety layer (on by default)."
     )
@@ -571,6 +561,8 @@ def _default_bounds(
 
 __all__ = [
     "ComponentSpec",
+    "ControllerSpec",
+    "PlannerSpec",
     "Scenario",
     "ScenarioSpec",
     "build_scenario",

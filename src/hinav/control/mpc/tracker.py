@@ -525,14 +525,18 @@ class MPCTracker:
         return self.problem.predict(pose, inputs, len(inputs))
 
 
-@CONTROLLERS.register("mpc", help="The paper's standard MPC baseline (Np = Nc = 10)")
+@CONTROLLERS.register(
+    "mpc", help="The paper's standard MPC baseline (Np = Nc = 10)", config=StandardMPCConfig
+)
 def make_mpc(params: dict[str, Any], context: StackContext) -> MPCTracker:
     config = validate(StandardMPCConfig, params, prefix="controller")
     return MPCTracker(config, context.robot.model, context.control_period, seed=context.seed)
 
 
 @CONTROLLERS.register(
-    "adaptive-mpc", help="Curvature-adaptive MPC: adaptive reference point and horizons"
+    "adaptive-mpc",
+    help="Curvature-adaptive MPC: adaptive reference point and horizons",
+    config=AdaptiveMPCConfig,
 )
 def make_adaptive_mpc(params: dict[str, Any], context: StackContext) -> MPCTracker:
     config = validate(AdaptiveMPCConfig, params, prefix="controller")

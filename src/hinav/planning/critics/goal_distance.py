@@ -2,14 +2,28 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
+from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.planning.critics.base import CRITICS, CriticInput
+from hinav.config import NonNegFloat, PosFloat
+from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
+
+
+class GoalDistanceCriticConfig(CriticConfig):
+    """Weight (Table 1) and varsigma of godist."""
+
+    weight: NonNegFloat = Field(0.2, description="w_d (Table 1) [-].")
+    epsilon: PosFloat = Field(0.05, description="varsigma of godist (eq. 9) [m].")
+    flat_keys: ClassVar[dict[str, str]] = {"goal_epsilon": "epsilon"}
 
 
 @CRITICS.register(
-    "goal_distance", help="1 / (distance from the trajectory end to the target + eps)"
+    "goal_distance",
+    help="1 / (distance from the trajectory end to the target + eps)",
+    config=GoalDistanceCriticConfig,
 )
 class GoalDistanceCritic:
     """Replaces the heading critic in the improved DWA (Sec. 3.1.1): weak far from the
@@ -20,4 +34,5 @@ class GoalDistanceCritic:
     def score(self, data: CriticInput) -> FloatArray:
         end = data.trajectories[:, -1, :2]
         d = np.linalg.norm(end - data.target[None, :], axis=1)
-        return np.asarray(1.0 / (d + data.params.goal_epsilon))
+        eps = data.params.section(self.name, GoalDistanceCriticConfig).epsilon
+        return np.asarray(1.0 / (d + eps))

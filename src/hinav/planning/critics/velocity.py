@@ -3,12 +3,22 @@
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.planning.critics.base import CRITICS, CriticInput
+from hinav.config import NonNegFloat
+from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
 
-@CRITICS.register("velocity", help="the forward speed v (reversing scores 0)")
+class VelocityCriticConfig(CriticConfig):
+    """Weight of the velocity term (Table 1); it has no constants."""
+
+    weight: NonNegFloat = Field(0.1, description="w_v (Table 1) [-].")
+
+
+@CRITICS.register(
+    "velocity", help="the forward speed v (reversing scores 0)", config=VelocityCriticConfig
+)
 class VelocityCritic:
     """Faster is better; negative speeds score 0 so the normalisation stays positive."""
 
