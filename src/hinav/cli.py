@@ -441,8 +441,9 @@ def ros2(
 
 @app.command("list")
 def list_components() -> None:
-    """Name the planners, controllers and built-in scenarios."""
+    """Name the planners, controllers, sub-goal selectors, critics and built-in scenarios."""
     from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.planning.critics import CRITICS
     from hinav.planning.subgoal import SUBGOALS
     from hinav.registry import Registry
     from hinav.scenario.spec import builtin_scenarios
@@ -453,6 +454,7 @@ def list_components() -> None:
         ("planners (--planner)", PLANNERS, DEFAULT_PLANNER),
         ("controllers (--controller)", CONTROLLERS, DEFAULT_CONTROLLER),
         ("sub-goal selectors (--subgoal)", SUBGOALS, None),
+        ("DWA critics (planner.dwa.critics)", CRITICS, None),
     )
     for title, reg, default in registries:
         table = Table(title=title, title_justify="left")

@@ -80,6 +80,12 @@ class Registry(Generic[T]):
 
         return decorator
 
+    def unregister(self, name: str) -> None:
+        """Forget ``name`` (a plug-in unloaded, a test's toy component); unknown: no-op."""
+        self._items.pop(name, None)
+        self._help.pop(name, None)
+        self._configs.pop(name, None)
+
     def get(self, name: str, *, field: str | None = None) -> T:
         """The object registered as ``name``; an unknown name is an :class:`InputError`."""
         try:

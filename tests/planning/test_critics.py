@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hinav.planning.critics import CRITICS, CriticInput, CriticParams
+from hinav.planning.critics import (
+    CRITICS,
+    CriticConfig,
+    CriticInput,
+    CriticParams,
+    CurvatureCriticConfig,
+    GoalDistanceCriticConfig,
+)
 
 
 def data(**over: object) -> CriticInput:
@@ -39,15 +46,19 @@ def test_velocity_is_v() -> None:
 
 
 def test_obstacle_saturates_at_tau_obs() -> None:
-    p = CriticParams(obstacle_mode="clearance", obstacle_range=1.0, obstacle_max=1.2)
+    p = CriticParams(obstacle={"mode": "clearance", "range": 1.0, "max": 1.2})
     np.testing.assert_allclose(CRITICS.get("obstacle")().score(data(params=p)), [0.5, 1.2, 0.05])
+    p = CriticParams(obstacle={"mode": "arc", "range": 1.0, "max": 1.2})
+    np.testing.assert_allclose(CRITICS.get("obstacle")().score(data(params=p)), [0.4, 1.2, 1.2])
+    # the flat spelling of before the constants moved into the critic's own model
     p = CriticParams(obstacle_mode="arc", obstacle_range=1.0, obstacle_max=1.2)
     np.testing.assert_allclose(CRITICS.get("obstacle")().score(data(params=p)), [0.4, 1.2, 1.2])
 
 
 def test_goal_distance_is_eq_9() -> None:
     s = CRITICS.get("goal_distance")().score(data())
-    eps = CriticParams().goal_epsilon
+    eps = GoalDistanceCriticConfig().epsilon
+    assert eps == CriticParams().goal_epsilon
     np.testing.assert_allclose(s, [1 / (1 + eps), 1 / (1 + eps), 1 / eps])
 
 
@@ -60,7 +71,7 @@ def test_curvature_continuity_is_eq_10() -> None:
     d = data(controls=np.array([[0.0, 0.5], [0.0, 0.0], [-0.0, -0.5]]))
     out = CRITICS.get("curvature")().score(d)
     assert np.all(np.isfinite(out))
-    floor = CriticParams().curvature_speed_floor
+    floor = CurvatureCriticConfig().speed_floor
     assert out[0] == pytest.approx(1.0 / (abs(0.5 / floor - k_last) + 0.1))
 
 
@@ -82,6 +93,21 @@ def test_conformance(name: str) -> None:
     np.testing.assert_array_equal(out, critic.score(d))  # deterministic
     for f, v in before.items():
         np.testing.assert_array_equal(getattr(d, f), v)  # inputs not mutated
+
+
+@pytest.mark.parametrize("name", CRITICS.names())
+def test_every_critic_owns_a_config_model(name: str) -> None:
+    model = CRITICS.config(name)
+    assert model is not None and issubclass(model, CriticConfig)
+    assert isinstance(CriticParams().sections[name], model)
+    for flat, field in model.flat_keys.items():  # each flat spelling reaches its own field
+        assert field in model.model_fields, (flat, field)
+
+
+def test_heading_in_radians() -> None:
+    p = CriticParams(heading={"in_degrees": False})
+    s = CRITICS.get("heading")().score(data(params=p))
+    assert s[0] == pytest.approx(np.pi) and s[1] == pytest.approx(np.pi / 2)
 
 
 def test_registry_refuses_duplicates() -> None:

@@ -1,8 +1,9 @@
 """Registries of the stack's swappable parts, filled by the modules that define them.
 
 A factory takes ``(params: dict, context: StackContext)`` and returns the component; its
-parameters are validated against the component's own config model, so a wrong key in a
-scenario's ``planner:`` or ``controller:`` section names its path.
+parameters are validated against the component's own config model, registered with it
+(``@PLANNERS.register(name, config=Model)``), so a wrong key in a scenario's ``planner:``
+or ``controller:`` section names its path when the scenario is validated.
 """
 
 from __future__ import annotations
