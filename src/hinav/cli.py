@@ -90,7 +90,7 @@ def run(
     controller: Annotated[str | None, typer.Option(help="Tracker (see `hinav list`).")] = None,
     subgoal: Annotated[
         str | None,
-        typer.Option(help="Sub-goal rule of a DWA planner: fixed or adaptive (ablations)."),
+        typer.Option(help="Sub-goal selector of a DWA planner (see `hinav list`; ablations)."),
     ] = None,
     seed: Annotated[
         int | None,
@@ -141,8 +141,11 @@ def run(
             _writable_file(bag, "--bag")
         planner_params = None
         if subgoal is not None:
-            if subgoal not in ("fixed", "adaptive"):
-                raise InputError(f"must be fixed or adaptive, not {subgoal!r}", field="--subgoal")
+            from hinav.planning.subgoal import SUBGOALS
+
+            if subgoal not in SUBGOALS:
+                known = " or ".join(SUBGOALS.names())
+                raise InputError(f"must be {known}, not {subgoal!r}", field="--subgoal")
             planner_params = {"subgoal": subgoal}
         with _episode_progress(scn.spec.sim.max_time, enabled=not quiet) as on_cycle:
             result = run_episode(
@@ -419,7 +422,7 @@ def _validate_nav2(file: FsPath, data: Any) -> None:
     from hinav.io.nav2params import map_nav2_params
     from hinav.planning.costmap import InflationConfig
     from hinav.planning.dwa import DWAConfig
-    from hinav.scenario.spec import RobotSpec
+    from hinav.scenario.world import RobotSpec
 
     mapped, unmapped = map_nav2_params(data, source=str(file))
     robot = mapped.get("robot", {})
@@ -590,16 +593,22 @@ def ros2(
 
 @app.command("list")
 def list_components() -> None:
-    """Name the planners, controllers and built-in scenarios."""
+    """Name the planners, controllers, sub-goal selectors, critics and built-in scenarios."""
     from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.planning.critics import CRITICS
+    from hinav.planning.subgoal import SUBGOALS
+    from hinav.registry import Registry
     from hinav.scenario.spec import builtin_scenarios
     from hinav.scenario.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER, load_components
 
     load_components()
-    for title, reg, default in (
+    registries: tuple[tuple[str, Registry[Any], str | None], ...] = (
         ("planners (--planner)", PLANNERS, DEFAULT_PLANNER),
         ("controllers (--controller)", CONTROLLERS, DEFAULT_CONTROLLER),
-    ):
+        ("sub-goal selectors (--subgoal)", SUBGOALS, None),
+        ("DWA critics (planner.dwa.critics)", CRITICS, None),
+    )
+    for title, reg, default in registries:
         table = Table(title=title, title_justify="left")
         table.add_column("name")
         table.add_column("description")

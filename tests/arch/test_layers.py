@@ -34,7 +34,7 @@ LAYERS: tuple[frozenset[str], ...] = (
 LAYER_OF = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 MAX_LINES = 600
 TO_SPLIT = frozenset(
-    {"cli.py", "planning/dwa.py", "scenario/spec.py"}
+    {"cli.py", "scenario/spec.py"}
 )  # fmt: skip
 """Files still over the limit while the restructuring is under way; must end empty."""
 
