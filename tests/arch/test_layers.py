@@ -33,10 +33,6 @@ LAYERS: tuple[frozenset[str], ...] = (
 )
 LAYER_OF = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 MAX_LINES = 600
-TO_SPLIT = frozenset(
-    {"cli.py", "scenario/spec.py"}
-)  # fmt: skip
-"""Files still over the limit while the restructuring is under way; must end empty."""
 
 
 def _module_name(path: Path) -> str:
@@ -140,7 +136,5 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_no_source_file_is_over_600_lines(path: Path) -> None:
-    if str(path.relative_to(ROOT)) in TO_SPLIT:
-        pytest.xfail("being split")
     lines = len(path.read_text().splitlines())
     assert lines <= MAX_LINES, f"{path.name} has {lines} lines: split it by responsibility"

@@ -1,0 +1,5 @@
+"""``python -m hinav.cli``."""
+
+from hinav.cli import main
+
+main()

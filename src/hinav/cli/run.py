@@ -1,0 +1,211 @@
+"""``hinav run``: one episode and its files."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path as FsPath
+from typing import Annotated
+
+import typer
+
+from hinav.cli.common import (
+    SUMMARY_KEYS,
+    _clear_run_outputs,
+    _fail_input,
+    _require,
+    _writable_dir,
+    _writable_file,
+    app,
+    console,
+    err_console,
+    print_metrics,
+)
+from hinav.config import MAX_SEED
+from hinav.errors import (
+    EXIT_FAILED,
+    EXIT_OK,
+    InputError,
+)
+
+
+@app.command()
+def run(
+    scenario: Annotated[
+        str | None,
+        typer.Argument(help="Scenario YAML file or built-in name (default: the built-in 'aisle')."),
+    ] = None,
+    planner: Annotated[str | None, typer.Option(help="Planning layer (see `hinav list`).")] = None,
+    controller: Annotated[str | None, typer.Option(help="Tracker (see `hinav list`).")] = None,
+    subgoal: Annotated[
+        str | None,
+        typer.Option(help="Sub-goal selector of a DWA planner (see `hinav list`; ablations)."),
+    ] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option(min=0, max=MAX_SEED, help="Random seed (default: the scenario's)."),
+    ] = None,
+    out: Annotated[
+        FsPath | None, typer.Option(help="Output directory (default: out/<scenario name>).")
+    ] = None,
+    trace: Annotated[bool, typer.Option(help="Save the per-cycle decision trace.")] = False,
+    plot: Annotated[bool, typer.Option(help="Write trajectory.png.")] = True,
+    quiet: Annotated[bool, typer.Option(help="Print only the status line.")] = False,
+    bag: Annotated[
+        FsPath | None,
+        typer.Option(help="Also write the episode as a ROS 2 bag (MCAP) to this file."),
+    ] = None,
+    nav2_params: Annotated[
+        FsPath | None,
+        typer.Option(help="Overlay a nav2 params file (DWB kinematics, costmap inflation)."),
+    ] = None,
+    animate: Annotated[
+        bool, typer.Option(help="Write episode.mp4 (or .gif); implies --trace.")
+    ] = False,
+    fps: Annotated[
+        float, typer.Option(min=0.1, help="Animation frames per second of simulation time.")
+    ] = 5.0,
+) -> None:
+    """Run one episode; write metrics.json, log.npz/log.csv, timing.npz and trajectory.png."""
+    from hinav.scenario.spec import load_scenario
+    from hinav.sim.episode import run_episode
+
+    trace = trace or animate
+    if bag is not None:
+        _require("rosbags", "bag", "--bag")
+    if animate:
+        _require("imageio", "animate", "--animate")
+    try:
+        if nav2_params is not None:
+            from hinav.scenario.nav2 import load_scenario_with_nav2
+
+            scn, warnings = load_scenario_with_nav2(scenario, nav2_params, planner=planner)
+            for w in warnings:
+                err_console.print(f"warning: {w}", markup=False, highlight=False, soft_wrap=True)
+        else:
+            scn = load_scenario(scenario)
+        out_dir = out if out is not None else FsPath("out") / scn.name
+        _writable_dir(out_dir, "--out")
+        if bag is not None:
+            _writable_file(bag, "--bag")
+        planner_params = None
+        if subgoal is not None:
+            from hinav.planning.subgoal import SUBGOALS
+
+            if subgoal not in SUBGOALS:
+                known = " or ".join(SUBGOALS.names())
+                raise InputError(f"must be {known}, not {subgoal!r}", field="--subgoal")
+            planner_params = {"subgoal": subgoal}
+        with _episode_progress(scn.spec.sim.max_time, enabled=not quiet) as on_cycle:
+            result = run_episode(
+                scn,
+                planner=planner,
+                controller=controller,
+                seed=seed,
+                trace=trace,
+                planner_params=planner_params,
+                on_cycle=on_cycle,
+            )
+    except InputError as exc:
+        _fail_input(exc)
+        return
+    # where the scenario came from, so that `hinav export` can load it again
+    if scn.source is not None:
+        result.log.meta["scenario_source"] = str(FsPath(scn.source).resolve())
+    if nav2_params is not None:
+        result.log.meta["nav2_params"] = str(nav2_params.resolve())
+    _clear_run_outputs(out_dir)  # a run's directory holds exactly one run
+    (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=True))
+    written = [out_dir / "metrics.json", *result.log.save(out_dir)]
+    if trace and result.trace is not None:
+        (out_dir / "trace.json").write_text(json.dumps(result.trace))
+        written.append(out_dir / "trace.json")
+    if plot:
+        from hinav.viz.plots import plot_trajectory
+
+        subgoals = None
+        if result.trace:
+            subgoals = [e["subgoal"] for e in result.trace if e.get("subgoal") is not None]
+        written.append(
+            plot_trajectory(
+                out_dir / "trajectory.png",
+                scn.world,
+                result.global_path,
+                result.log.columns,
+                start=scn.start,
+                goal=scn.goal,
+                final_pose=result.final_pose,
+                local_paths=result.local_paths,
+                subgoals=subgoals,
+                title=f"{scn.name}: {result.planner} + {result.controller} ({result.status})",
+            )
+        )
+    scans = None
+    if bag is not None or animate:
+        from hinav.viz.bag import replay_scans
+
+        scans, scan_source = replay_scans(scn, result.log.columns, result.seed)
+    if bag is not None and scans is not None:
+        from hinav.viz.bag import write_bag
+
+        summary = write_bag(
+            bag,
+            scn,
+            result.log.columns,
+            global_path=result.global_path,
+            scans=scans,
+            scan_source=scan_source,
+            local_paths=result.local_paths,
+            trace=result.trace,
+        )
+        written.append(summary.path)
+    if animate and result.trace is not None:
+        from hinav.viz.animate import animate_episode
+
+        written.append(
+            animate_episode(
+                out_dir,
+                scn,
+                result.log.columns,
+                trace=result.trace,
+                global_path=result.global_path,
+                local_paths=result.local_paths,
+                scans=scans,
+                fps=fps,
+                progress=None if quiet else console,
+            )
+        )
+    if not quiet:
+        console.print(
+            f"[bold]{scn.name}[/]: planner [cyan]{result.planner}[/], controller "
+            f"[cyan]{result.controller}[/], seed {result.seed}"
+        )
+        print_metrics(result.metrics, SUMMARY_KEYS)
+        console.print("wrote " + ", ".join(str(p) for p in written))
+    style = "green" if result.success else "red"
+    console.print(f"[{style}]{result.status}[/] in {result.metrics['time_s']:.1f} s")
+    raise typer.Exit(EXIT_OK if result.success else EXIT_FAILED)
+
+
+@contextmanager
+def _episode_progress(
+    max_time: float, *, enabled: bool
+) -> Iterator[Callable[[float], None] | None]:
+    """A progress bar of simulated time over ``max_time`` [s] on a terminal (on stderr, so
+    piped output stays clean); nothing when not a terminal or not ``enabled``."""
+    if not (enabled and err_console.is_terminal):
+        yield None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("episode"),
+        BarColumn(),
+        TextColumn("{task.completed:.1f} / {task.total:.0f} s simulated"),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("episode", total=max_time)
+        yield lambda t: bar.update(task, completed=min(t, max_time))

@@ -1,0 +1,168 @@
+"""``hinav ros2``, ``list``, ``perf``, ``bench`` and ``report``."""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from hinav.cli.common import _fail_input, _fmt, _require, app, console
+from hinav.errors import (
+    EXIT_FAILED,
+    EXIT_OK,
+    HinavError,
+    InputError,
+)
+
+
+@app.command()
+def ros2(
+    params: Annotated[
+        FsPath | None, typer.Option(help="Run the navigator node with this params YAML.")
+    ] = None,
+    sim_robot: Annotated[
+        str | None,
+        typer.Option(help="Instead, run a simulated robot node for this scenario."),
+    ] = None,
+    send: Annotated[
+        str, typer.Option(help="Simulated robot: offer its global 'path' or only its 'goal'.")
+    ] = "path",
+    seed: Annotated[int | None, typer.Option(help="Simulated robot: the seed.")] = None,
+    result: Annotated[
+        FsPath | None, typer.Option(help="Simulated robot: write the episode result (JSON).")
+    ] = None,
+    exit_on_goal: Annotated[
+        bool, typer.Option(help="Navigator: exit once the goal is reached.")
+    ] = False,
+    max_wall: Annotated[
+        float | None, typer.Option(min=0.1, help="Exit after this many seconds [s].")
+    ] = None,
+) -> None:
+    """Run hinav as a ROS 2 node (rclpy), or a simulated robot to drive with it."""
+    if (params is None) == (sim_robot is None):
+        _fail_input(InputError("give exactly one of --params FILE or --sim-robot SCENARIO"))
+    if send not in ("path", "goal"):
+        _fail_input(InputError("must be 'path' or 'goal'", field="--send"))
+    _require("rclpy", "ros2", "ros2")
+    from hinav.ros2.core import NavigatorCore, SimRobotCore, load_sim_scenario
+
+    try:
+        if params is not None:
+            from hinav.ros2.config import load_node_config
+
+            config, base = load_node_config(params)
+            NavigatorCore(config, base, FsPath(params))  # validate before starting ROS
+        else:
+            assert sim_robot is not None
+            sim_core = SimRobotCore(load_sim_scenario(sim_robot), seed=seed)
+    except InputError as exc:
+        _fail_input(exc)
+        return
+    from hinav.ros2 import node
+
+    if params is not None:
+        reached = node.run_navigator(config, base, exit_on_goal=exit_on_goal, max_wall=max_wall)
+        raise typer.Exit(EXIT_OK if reached or not exit_on_goal else EXIT_FAILED)
+    res = node.run_sim_robot(sim_core, send=send, result_file=result, max_wall=max_wall)
+    style = "green" if res["status"] == "succeeded" else "red"
+    console.print(f"[{style}]{res['status']}[/] in {res['time_s']:.1f} s")
+    raise typer.Exit(EXIT_OK if res["status"] == "succeeded" else EXIT_FAILED)
+
+
+@app.command("list")
+def list_components() -> None:
+    """Name the planners, controllers, sub-goal selectors, critics and built-in scenarios."""
+    from hinav.interfaces.registry import CONTROLLERS, PLANNERS
+    from hinav.planning.critics import CRITICS
+    from hinav.planning.subgoal import SUBGOALS
+    from hinav.registry import Registry
+    from hinav.scenario.spec import builtin_scenarios
+    from hinav.scenario.stack import DEFAULT_CONTROLLER, DEFAULT_PLANNER, load_components
+
+    load_components()
+    registries: tuple[tuple[str, Registry[Any], str | None], ...] = (
+        ("planners (--planner)", PLANNERS, DEFAULT_PLANNER),
+        ("controllers (--controller)", CONTROLLERS, DEFAULT_CONTROLLER),
+        ("sub-goal selectors (--subgoal)", SUBGOALS, None),
+        ("DWA critics (planner.dwa.critics)", CRITICS, None),
+    )
+    for title, reg, default in registries:
+        table = Table(title=title, title_justify="left")
+        table.add_column("name")
+        table.add_column("description")
+        for name in reg.names():
+            table.add_row(name + (" (default)" if name == default else ""), reg.help(name))
+        console.print(table)
+    table = Table(title="built-in scenarios (hinav run NAME)", title_justify="left")
+    table.add_column("name")
+    table.add_column("description")
+    from hinav.scenario.spec import DEFAULT_SCENARIO, load_scenario
+
+    for name in builtin_scenarios():
+        try:
+            desc = load_scenario(name).spec.description
+        except HinavError as exc:  # pragma: no cover - shipped files are tested
+            desc = f"(invalid: {exc})"
+        table.add_row(name + (" (default)" if name == DEFAULT_SCENARIO else ""), desc.strip())
+    console.print(table)
+    from hinav.bench.suites import suite_table
+
+    table = Table(title="benchmark suites (hinav bench NAME)", title_justify="left")
+    table.add_column("name")
+    table.add_column("description")
+    for name, desc in suite_table():
+        table.add_row(name, desc)
+    console.print(table)
+
+
+@app.command()
+def perf(
+    repeats: Annotated[int, typer.Option(min=5, help="Repetitions per timing (medians).")] = 200,
+    out: Annotated[FsPath | None, typer.Option(help="Write (merge into) DIR/perf.json.")] = None,
+    only: Annotated[
+        str | None, typer.Option(help="Comma-separated subset of: dwa, mpc, global.")
+    ] = None,
+) -> None:
+    """Time the hot paths (medians) beside reference implementations, as ratios."""
+    from hinav.bench.perf import run_perf, write_perf
+
+    groups = None
+    if only:
+        groups = {g.strip() for g in only.split(",") if g.strip()}
+        unknown = groups - {"dwa", "mpc", "global"}
+        if unknown:
+            _fail_input(InputError(f"unknown group(s) {sorted(unknown)}", field="--only"))
+    records = run_perf(repeats, groups)
+    table = Table(title="hinav perf (medians; ratio = reference / hinav)", title_justify="left")
+    table.add_column("name", no_wrap=True)
+    for col in ("median ms", "p99 ms", "reference ms", "ratio"):
+        table.add_column(col, justify="right")
+    table.add_column("note", overflow="fold")
+    for r in records:
+        note = ", ".join(
+            f"{k}={v}"
+            for k, v in r.items()
+            if k in ("same_choice", "status", "backend", "np", "success_rate")
+        )
+        table.add_row(
+            r["name"],
+            _fmt(r["median_ms"]),
+            _fmt(r["p99_ms"]),
+            _fmt(r.get("reference_median_ms")),
+            _fmt(r.get("ratio")),
+            note,
+        )
+    # piped output is not cut to 80 columns: a file or a CI log has room for the notes
+    (console if console.is_terminal else Console(width=200)).print(table)
+    if out is not None:
+        console.print(f"wrote {write_perf(records, out)}")
+
+
+from hinav.bench.commands import bench as _bench  # noqa: E402
+from hinav.bench.commands import report as _report  # noqa: E402
+
+app.command("bench")(_bench)
+app.command("report")(_report)
