@@ -25,6 +25,7 @@ from rich.console import Console
 from rich.table import Table
 
 from hinav.bench.suites import suite_table
+from hinav.config import MAX_SEED
 from hinav.errors import EXIT_FAILED, EXIT_INVALID, EXIT_OK, InputError
 
 console = Console()
@@ -99,7 +100,14 @@ def bench(
     jobs: Annotated[
         int | None, typer.Option(help="Worker processes (default: the number of CPUs).")
     ] = None,
-    seed: Annotated[int, typer.Option(help="Base seed; the same seed gives the same rows.")] = 0,
+    seed: Annotated[
+        int,
+        typer.Option(
+            min=0,
+            max=MAX_SEED,
+            help="Base seed (0 to 2**63 - 1); the same seed gives the same rows.",
+        ),
+    ] = 0,
     out: Annotated[
         FsPath | None, typer.Option(help="Sweep directory (default: out/bench/<suite>).")
     ] = None,
@@ -118,7 +126,13 @@ def bench(
         bool, typer.Option("--report/--no-report", help="Write summary.json, report.md, figures.")
     ] = True,
 ) -> None:
-    """Run a benchmark suite into DIR/results.sqlite, then write its report."""
+    """Run a benchmark suite into DIR/results.sqlite, then write its report.
+
+    Exit 0 when every trial ran and was stored, whatever the episodes' outcomes (a
+    collision or a timeout is a result, counted in the success rate); 1 when some trials
+    could not run (--resume retries them); 2 for invalid input; 143 when stopped by
+    SIGTERM (--resume finishes the sweep).
+    """
     from hinav.bench.report import build_report, summarize
     from hinav.bench.runner import run_suite
     from hinav.bench.store import read_store
