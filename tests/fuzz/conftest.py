@@ -21,6 +21,15 @@ def _memory_cap() -> Iterator[None]:
         resource.setrlimit(resource.RLIMIT_AS, limits)
 
 
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Under pytest-xdist a worker hands its counts to the controlling process, which
+    prints their sum (``tests/conftest.py``)."""
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:
+        workeroutput["fuzz_tried"] = dict(TRIED)
+        workeroutput["fuzz_accepted"] = dict(ACCEPTED)
+
+
 def pytest_terminal_summary(terminalreporter: Any) -> None:
     if not TRIED:
         return
