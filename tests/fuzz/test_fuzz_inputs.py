@@ -341,8 +341,14 @@ CASES: dict[str, Callable[..., None]] = {
 def _fuzzer(case: Callable[[st.DataObject], None], examples: int) -> Callable[[], None]:
     @fuzz_settings(examples)
     @given(data=st.data())
-    def run(data: st.DataObject) -> None:
+    def fuzz(data: st.DataObject) -> None:
         case(data)
+
+    def run() -> None:
+        before = sum(TRIED.values())
+        fuzz()
+        # the examples reached the code under test (not all discarded before it)
+        assert sum(TRIED.values()) - before >= examples // 2
 
     return run
 
@@ -380,7 +386,6 @@ def test_seed_documents_are_valid(tmp_path: Path) -> None:
     assert nav2_file(NAV2, scn, tmp_path) == "ok"
     assert ros2_params(ROS2_PARAMS, tmp_path) == "ok"
     base = _base_scenario()
-    assert component_params("improved-dwa", "mpc", _PLANNER_PARAMS, _CONTROLLER_PARAMS, base)
     assert (
         component_params("improved-dwa", "mpc", _PLANNER_PARAMS, _CONTROLLER_PARAMS, base) == "ok"
     )
