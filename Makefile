@@ -18,7 +18,7 @@ endif
 # always test this checkout's sources, whichever environment runs them
 export PYTHONPATH := $(CURDIR)/src$(if $(PYTHONPATH),:$(PYTHONPATH))
 
-PYTEST := $(BIN)/python -m pytest -q
+PYTEST := $(BIN)/python -m pytest -q --durations=10
 XDIST  := $(if $(filter-out 0 1,$(JOBS)),-n $(JOBS) --dist worksteal,)
 NOT_OWN_TARGET := not slow and not ros2
 
@@ -54,10 +54,12 @@ test-loop: $(DEPS)
 test-fuzz: $(DEPS)
 	$(PYTEST) $(XDIST) -m "fuzz and $(NOT_OWN_TARGET)"
 
-# all three tiers
-unit: test-unit test-loop test-fuzz
+# all three tiers in one pytest run (each process collects the suite once, about 7 s of
+# CPU, and the two processes share the work of all tiers to the end)
+unit: $(DEPS)
+	$(PYTEST) $(XDIST) -m "(unit or loop or fuzz) and $(NOT_OWN_TARGET)"
 
-test: lint typecheck test-unit test-loop test-fuzz
+test: lint typecheck unit
 
 test-slow: $(DEPS)
 	$(PYTEST) $(XDIST) -m slow

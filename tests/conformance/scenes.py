@@ -19,7 +19,8 @@ def route(*, obstacle: bool = True) -> dict[str, Any]:
         "goal": [6.0, 0.0],
         "global_path": {"points": [[0.0, 0.0], [6.0, 0.0]]},
         "world": {"bounds": [-1.0, -2.0, 7.0, 2.0], "obstacles": [OBSTACLE] if obstacle else []},
-        "sim": {"max_time": 40.0},
+        # no 0.1 m of progress in 8 s ends the episode as stuck (default 20 s)
+        "sim": {"max_time": 40.0, "progress": {"distance": 0.1, "time": 8.0}},
     }
 
 

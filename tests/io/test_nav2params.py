@@ -313,7 +313,21 @@ def test_inflation_plans_the_global_path_on_a_map(tmp_path: Path, nav2_file: Pat
     assert _stub_distance(pts) > _stub_distance(default_path) + 0.02
 
 
+SHORT_SCENE = """
+name: nav2-short
+robot: {radius: 0.15, max_speed: 0.3}
+start: [0.0, 0.0, 0.0]
+goal: [3.0, 0.0]
+global_path: {points: [[0, 0], [3, 0]]}
+world: {bounds: [-1, -2, 4, 2], obstacles: [{circle: {center: [1.5, 0.05], radius: 0.2}}]}
+sim: {max_time: 40.0}
+"""
+"""A 3 m route with a post on it: the run under the nav2 overlay must get past it."""
+
+
 def test_cli_validate_and_run_with_nav2(nav2_file: Path, tmp_path: Path) -> None:
+    scene = tmp_path / "short.yaml"
+    scene.write_text(SHORT_SCENE)
     runner = CliRunner()
     res = runner.invoke(app, ["validate", str(nav2_file)])
     assert res.exit_code == 0, res.output
@@ -323,7 +337,7 @@ def test_cli_validate_and_run_with_nav2(nav2_file: Path, tmp_path: Path) -> None
         app,
         [
             "run",
-            "aisle-clear",
+            str(scene),
             "--nav2-params",
             str(nav2_file),
             "--out",
@@ -336,6 +350,6 @@ def test_cli_validate_and_run_with_nav2(nav2_file: Path, tmp_path: Path) -> None
     assert "warning: controller_server.FollowPath.critics:" in res.output
     bad = tmp_path / "bad.yaml"
     bad.write_text(NAV2_PARAMS.replace("max_vel_theta: 1.0", "max_vel_theta: 0.0"))
-    res = runner.invoke(app, ["run", "aisle-clear", "--nav2-params", str(bad), "--quiet"])
+    res = runner.invoke(app, ["run", str(scene), "--nav2-params", str(bad), "--quiet"])
     assert res.exit_code == 2
     assert "robot.max_yaw_rate" in res.output

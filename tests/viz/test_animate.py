@@ -12,8 +12,8 @@ pytest.importorskip("imageio")
 from typer.testing import CliRunner
 
 from hinav.cli import app
-from hinav.scenario.spec import load_scenario
-from hinav.sim.episode import run_episode
+from hinav.scenario.spec import Scenario, load_scenario
+from hinav.sim.episode import EpisodeResult, run_episode
 from hinav.viz.animate import (
     FrameState,
     Renderer,
@@ -26,6 +26,13 @@ from hinav.viz.bag import replay_scans
 SMALL = Path(__file__).parents[1] / "ros2" / "small.yaml"
 
 
+@pytest.fixture(scope="module")
+def small() -> tuple[Scenario, EpisodeResult]:
+    """One traced episode of the small scene, drawn by several tests (read only)."""
+    scn = load_scenario(SMALL)
+    return scn, run_episode(scn, trace=True)
+
+
 def test_frame_rows_sample_sim_time_at_fps() -> None:
     t = np.arange(0, 10.05, 0.1)  # 101 cycles of 0.1 s
     rows = frame_rows(t, 0.1, 5.0)
@@ -35,9 +42,10 @@ def test_frame_rows_sample_sim_time_at_fps() -> None:
         frame_rows(t, 0.1, 0.0)
 
 
-def test_frames_show_the_avoidance_and_the_prediction() -> None:
-    scn = load_scenario(SMALL)
-    result = run_episode(scn, trace=True)
+def test_frames_show_the_avoidance_and_the_prediction(
+    small: tuple[Scenario, EpisodeResult],
+) -> None:
+    scn, result = small
     assert result.trace is not None
     scans, _ = replay_scans(scn, result.log.columns, result.seed)
     rows = list(range(len(result.log)))
@@ -65,11 +73,10 @@ def test_frames_show_the_avoidance_and_the_prediction() -> None:
 
 
 @pytest.mark.parametrize("fmt", ["mp4", "gif"])
-def test_animation_file(tmp_path: Path, fmt: str) -> None:
+def test_animation_file(tmp_path: Path, fmt: str, small: tuple[Scenario, EpisodeResult]) -> None:
     import imageio.v3 as iio
 
-    scn = load_scenario(SMALL)
-    result = run_episode(scn, trace=True)
+    scn, result = small
     assert result.trace is not None
     out = animate_episode(
         tmp_path, scn, result.log.columns, trace=result.trace, global_path=result.global_path,
