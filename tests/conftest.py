@@ -26,6 +26,7 @@ LOOP: tuple[str, ...] = (
     "tests/sim/test_faults.py::test_a_detected_fault_ends_the_episode_with_its_status_safely",
     "tests/control/test_mpc_closed_loop.py",
     "tests/bench/test_bench_runner.py",
+    "tests/bench/test_public.py::test_a_map_start_and_goal_are_enough_to_navigate",
     "tests/bench/test_bench_report.py::test_figures_are_drawn_from_the_stored_logs",
     "tests/test_cli.py::test_run_writes_its_files_and_exits_0",
     "tests/test_cli.py::test_failed_episode_exits_1",
