@@ -14,7 +14,14 @@ from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.core.path import Path, ProjectionTracker
 from hinav.interfaces.registry import CONTROLLERS, PLANNERS
-from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext, TrackerOutput
+from hinav.interfaces.types import (
+    Mode,
+    PlanOutput,
+    Reference,
+    ReferenceKind,
+    StackContext,
+    TrackerOutput,
+)
 from hinav.planning.critics.base import CRITICS, CriticInput
 
 
@@ -30,7 +37,7 @@ class ToyStraightPlanner:
 
     def reset(self, global_path: Path) -> None:
         self._ref = Reference(
-            path=global_path, kind="global", version=0, speed=self.speed, goal=self.goal
+            path=global_path, kind=ReferenceKind.GLOBAL, version=0, speed=self.speed, goal=self.goal
         )
 
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
