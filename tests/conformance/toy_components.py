@@ -40,6 +40,9 @@ class ToyStraightPlanner:
             path=global_path, kind=ReferenceKind.GLOBAL, version=0, speed=self.speed, goal=self.goal
         )
 
+    def moving_obstacles(self) -> None:
+        return None  # it tracks nothing
+
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
         assert self._ref is not None, "reset() first"
         return PlanOutput(mode=Mode.NOMINAL, reference=self._ref, trace={} if trace else None)

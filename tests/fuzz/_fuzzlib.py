@@ -34,7 +34,7 @@ ACCEPTED: Counter[str] = Counter()
 
 FAST_EXAMPLES = int(os.environ.get("HINAV_FUZZ_EXAMPLES", "300"))
 """Examples per input path in ``make test`` (``HINAV_FUZZ_EXAMPLES`` to change)."""
-LONG_EXAMPLES = int(os.environ.get("HINAV_FUZZ_LONG", "3000"))
+LONG_EXAMPLES = int(os.environ.get("HINAV_FUZZ_LONG", "10000"))
 """Examples per input path in the ``slow``-marked long run."""
 HANG_S = float(os.environ.get("HINAV_FUZZ_HANG_S", "30"))
 """An input that keeps hinav busy this long [s] is a hang."""
@@ -398,7 +398,9 @@ def scenario_file(text: str, directory: Path, *, run: bool = True) -> str:
         from hinav.scenario.stack import build_navigator
 
         path = directory / "scenario.yaml"
-        path.write_text(text, encoding="utf-8")
+        # a lone surrogate cannot be UTF-8: it is written as the invalid bytes a user's
+        # broken file would hold, and hinav must refuse them in one line
+        path.write_bytes(text.encode("utf-8", "surrogatepass"))
         scn = load_scenario(path)
         build_navigator(scn)
         if run:

@@ -107,7 +107,7 @@ def test_negative_seed_on_the_command_line_is_exit_2(tmp_path: Path) -> None:
     scn.write_text(dump(SCENARIO))
     result = CliRunner().invoke(app, ["run", str(scn), "--seed", "-1", "--out", str(tmp_path)])
     assert result.exit_code == 2, result.output
-    assert "seed: must be an integer >= 0" in result.stderr
+    assert "--seed" in result.stderr and "greater than or equal to 0" in result.stderr
 
 
 def test_two_identical_appearing_obstacles(tmp_path: Path) -> None:

@@ -35,15 +35,16 @@ Schema (version :data:`SCHEMA_VERSION`)::
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import sqlite3
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path as FsPath
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -268,6 +269,27 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
+_R = TypeVar("_R")
+
+
+def _reading(method: Callable[..., _R]) -> Callable[..., _R]:
+    """A read of the store: a damaged file (sqlite's own error, a row whose JSON or log
+    does not decode) is an :class:`InputError` naming the file, not a crash."""
+
+    @functools.wraps(method)
+    def read(self: Store, *args: Any, **kwargs: Any) -> _R:
+        try:
+            return method(self, *args, **kwargs)
+        except (sqlite3.DatabaseError, ValueError, TypeError, KeyError, OSError) as exc:
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:80]
+            raise InputError(
+                f"the results store is damaged ({reason}); start a new sweep in another --out",
+                source=self.path,
+            ) from None
+
+    return read
+
+
 class Store:
     """The SQLite store of one sweep directory.
 
@@ -306,14 +328,20 @@ class Store:
                     f"store schema version {row[0]}, this hinav reads {SCHEMA_VERSION}",
                     source=self.path,
                 )
-        except sqlite3.DatabaseError as exc:
-            raise InputError(f"not a hinav results store ({exc})", source=self.path) from None
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:
+            reason = " ".join(str(exc).split())[:80]
+            raise InputError(f"not a hinav results store ({reason})", source=self.path) from None
 
     def _check_integrity(self) -> None:
         """Refuse a damaged file before anything resumes or reports from it."""
-        rows = self._db.execute("PRAGMA quick_check").fetchall()
-        if [tuple(r) for r in rows] != [("ok",)]:
-            first = " ".join(str(rows[0][0]).split())[:80] if rows else "no answer"
+        self._db.text_factory = bytes  # its messages may quote damaged bytes
+        try:
+            rows = self._db.execute("PRAGMA quick_check").fetchall()
+        finally:
+            self._db.text_factory = str
+        if [tuple(r) for r in rows] != [(b"ok",)]:
+            text = bytes(rows[0][0]).decode("utf-8", "replace") if rows else "no answer"
+            first = " ".join(text.split())[:80]
             self._db.close()
             raise InputError(
                 f"the results store is damaged (sqlite: {first}); start a new sweep in "
@@ -321,6 +349,7 @@ class Store:
                 source=self.path,
             )
 
+    @_reading
     def methods(self, suite: str) -> dict[str, set[str]]:
         """``method -> {config_hash}`` of the stored trials of ``suite``."""
         cur = self._db.execute(
@@ -376,10 +405,12 @@ class Store:
                 )
 
     # ------------------------------------------------------------------ reading
+    @_reading
     def count(self) -> int:
         """Number of stored trials."""
         return int(self._db.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
 
+    @_reading
     def suites(self) -> list[str]:
         """Suites with stored trials, in the order of their first finished trial."""
         cur = self._db.execute(
@@ -387,11 +418,13 @@ class Store:
         )
         return [str(r[0]) for r in cur.fetchall()]
 
+    @_reading
     def seeds(self, suite: str) -> set[int]:
         """Base seeds of the stored trials of ``suite``."""
         cur = self._db.execute("SELECT DISTINCT seed FROM trials WHERE suite = ?", (suite,))
         return {int(r[0]) for r in cur.fetchall()}
 
+    @_reading
     def done(self, suite: str) -> dict[tuple[str, int], tuple[str, str]]:
         """``(method, trial) -> (config_hash, status)`` of the stored trials of ``suite``."""
         cur = self._db.execute(
@@ -399,6 +432,7 @@ class Store:
         )
         return {(str(m), int(t)): (str(h), str(s)) for m, t, h, s in cur.fetchall()}
 
+    @_reading
     def records(self, suite: str | None = None) -> list[TrialRecord]:
         """Stored trials (without logs), ordered by suite, method, trial."""
         sql = f"SELECT {', '.join(TRIAL_COLUMNS)} FROM trials"
@@ -415,6 +449,7 @@ class Store:
             out.append(TrialRecord(**d))
         return out
 
+    @_reading
     def deterministic_rows(self, suite: str | None = None) -> list[tuple[Any, ...]]:
         """The :data:`DETERMINISTIC_COLUMNS` of every trial, ordered (for comparisons)."""
         sql = f"SELECT {', '.join(DETERMINISTIC_COLUMNS)} FROM trials"
@@ -424,6 +459,7 @@ class Store:
             args = (suite,)
         return [tuple(r) for r in self._db.execute(sql + " ORDER BY suite, method, trial", args)]
 
+    @_reading
     def log_keys(self, suite: str) -> list[tuple[str, int]]:
         """``(method, trial)`` of the kept logs of ``suite``."""
         cur = self._db.execute(
@@ -431,6 +467,7 @@ class Store:
         )
         return [(str(m), int(t)) for m, t in cur.fetchall()]
 
+    @_reading
     def log(self, suite: str, method: str, trial: int) -> StoredLog | None:
         """The kept log of one trial, or ``None``."""
         cur = self._db.execute(
