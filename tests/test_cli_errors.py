@@ -52,6 +52,13 @@ def _nothing(tmp: Path) -> None:
     return None
 
 
+def _smoke_sweep(out: Path) -> None:
+    """A stored one-trial smoke sweep in ``out`` (overwritten by a damaging setup)."""
+    from hinav.bench.runner import run_suite
+
+    run_suite("smoke", trials=1, jobs=1, out_dir=out, progress=False, keep_logs=0)
+
+
 # (id, setup, argv, exit code, words the one line must hold)
 CASES: list[tuple[str, Callable[[Path], None], list[str], int, list[str]]] = [
     ("out is a file", _nothing, ["run", "s.yaml", "--out", "afile"], 2, ["--out", "is a file"]),
@@ -144,6 +151,30 @@ CASES: list[tuple[str, Callable[[Path], None], list[str], int, list[str]]] = [
     ("validate a built-in name", _nothing, ["validate", "aisle"], 0, []),
     ("validate ros2 params", _nothing, ["validate", "ros2.yaml"], 0, []),
     ("validate an unknown name", _nothing, ["validate", "nope"], 2, ["nope", "built-in"]),
+    ("bench out is a file", _nothing, ["bench", "smoke", "--out", "afile"], 2, ["--out"]),
+    ("bench out under a file", _nothing, ["bench", "smoke", "--out", "afile/x"], 2, ["--out"]),
+    ("bench huge seed", _nothing, ["bench", "smoke", "--seed", str(2**70)], 2, ["--seed"]),
+    (
+        "bench resume of another suite",
+        _nothing,
+        ["bench", "scene-1", "--resume", "--out", "sweep", "--no-progress"],
+        2,
+        ["sweep", "holds the sweep of smoke"],
+    ),
+    (
+        "report a damaged store",
+        _bytes("sweep/results.sqlite", b"SQLite format 3\x00" + bytes(range(256)) * 16),
+        ["report", "sweep"],
+        2,
+        ["results.sqlite"],
+    ),
+    (
+        "resume a damaged store",
+        _bytes("sweep/results.sqlite", b"not a database at all" * 50),
+        ["bench", "smoke", "--resume", "--out", "sweep", "--no-progress"],
+        2,
+        ["results.sqlite", "not a hinav results store"],
+    ),
     (
         "export a corrupt trace",
         _nothing,
@@ -168,6 +199,9 @@ def test_user_mistakes_are_exit_2_in_one_line(
 ) -> None:
     _files(tmp_path)
     (tmp_path / "big.yaml").write_text(MAP.replace("m.pgm", "big.pgm"))
+    (tmp_path / "sweep").mkdir()
+    if "sweep" in argv:
+        _smoke_sweep(tmp_path / "sweep")
     setup(tmp_path)
     if argv[0] == "export":
         pytest.importorskip("rosbags")

@@ -189,7 +189,7 @@ def test_resume_runs_only_the_missing_trials(tmp_path: Path) -> None:
     assert (second.planned, second.skipped, second.ran) == (4, 2, 2)
     with open_store(tmp_path) as store:
         after = {r.key: r.finished_at for r in store.records()}
-    assert all(after[k] == v for k, v in before.items())  # nothing repeated
+    assert before and all(after[k] == v for k, v in before.items())  # nothing repeated
     assert len(after) == 4
 
 
@@ -325,7 +325,7 @@ def test_sweep_killed_by_sigkill_resumes_to_the_uninterrupted_results(
     with read_store(out) as store:
         after = {r.key: r.finished_at for r in store.records()}
         assert store.log_keys("smoke") == [("none+pid", 0), ("none+pid-slow", 0)]
-    assert all(after[k] == v for k, v in before.items())
+    assert before and all(after[k] == v for k, v in before.items())
 
 
 def test_dask_cluster_gives_the_same_rows(reference: Path, tmp_path: Path) -> None:
@@ -347,7 +347,7 @@ def test_dask_cluster_gives_the_same_rows(reference: Path, tmp_path: Path) -> No
     with read_store(tmp_path) as store:
         workers = {r.worker for r in store.records()}
         log = store.log("smoke", "none+pid", 0)
-    assert all(":" in w for w in workers)
+    assert workers and all(":" in w for w in workers)
     assert log is not None and np.all(np.isfinite(log.columns["x"]))
 
 

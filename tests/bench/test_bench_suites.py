@@ -185,7 +185,7 @@ def test_resolve_and_list_suites() -> None:
         resolve_suites("nope")
     names = [n for n, _ in suite_table()]
     assert set(PAPER_SUITES) <= set(names) and "smoke" in names and "all" in names
-    assert all(desc for _, desc in suite_table())
+    assert suite_table() and all(desc for _, desc in suite_table())
 
 
 def test_route_length_budget_matches_the_docstring() -> None:

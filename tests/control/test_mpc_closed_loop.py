@@ -189,24 +189,9 @@ def sharp_s_bend_path() -> Path:
 
 
 def test_adaptive_vs_standard_iae(capsys: pytest.CaptureFixture[str]) -> None:
-    """Report the IAE of the standard and the adaptive MPC (both readings of p_r).
-
-    Measured with the defaults (unicycle, 0.3 m/s, rejoining reference), IAE x / y [m s]:
-
-    ==================  ===============  ===============  ===============
-    path                standard         horizon_end      preview
-    ==================  ===============  ===============  ===============
-    curvy               0.0039 / 0.0059  0.0034 / 0.0075  0.0077 / 0.0159
-    S-bend (r 0.4 m)    0.0066 / 0.0173  0.0080 / 0.0262  0.0372 / 0.1706
-    S-bend (polyline)   0.0146 / 0.0323  0.0422 / 0.1542  0.1364 / 0.6533
-    ==================  ===============  ===============  ===============
-
-    With the states on the path (``rejoin_distance: 0``) they were 0.0057 / 0.0096,
-    0.0142 / 0.0286, 0.0084 / 0.0216; 0.0061 / 0.0150, 0.0073 / 0.0244, 0.0532 / 0.1514;
-    0.0148 / 0.0406, 0.0163 / 0.1155, 0.24 / 3.84 (preview stalled). The standard MPC is
-    best on this exact plant; horizon_end beats preview on both S-bends (the avoidance
-    case the adaptation is for). Only the measured S-bend ordering and loose bounds are
-    asserted; the numbers are printed.
+    """Print the IAE of the standard and the adaptive MPC (both readings of p_r) on three
+    paths; assert that horizon_end beats preview on both S-bends (the avoidance case the
+    adaptation is for) and loose bounds. The figures themselves are printed, not typed here.
     """
     rows = []
     paths = (("curvy", curvy_path()), ("s-bend", s_bend_path()), ("polyline", sharp_s_bend_path()))
@@ -233,14 +218,9 @@ def test_adaptive_helps_on_the_polyline_s_bend_with_a_model_error(
 ) -> None:
     """With a plant that turns 20 % less than commanded (wheel slip, a wrong wheelbase),
     the adaptive MPC (horizon_end reading) tracks the DWA-like polyline S-bend better than
-    the standard one. (The default ``speed`` reading does not: 0.1132 / 0.4591.)
-
-    Measured IAE x / y [m s] with the reference states on the path (``rejoin_distance:
-    0``, the paper's reading, asserted): standard 0.1149 / 0.3848, adaptive 0.0788 / 0.2150
-    (-31 % / -44 %, the size of the paper's Table 3 reductions; part of it comes from the
-    adaptive MPC driving about 10 % slower, 25.8 s vs 22.6 s). With the default rejoining
-    reference both change and only y stays better: standard 0.1022 / 0.2617, adaptive
-    0.1141 / 0.2263 (printed).
+    the standard one on both axes with the reference states on the path (``rejoin_distance:
+    0``, the paper's reading; asserted). With the default rejoining reference the figures
+    are printed, not asserted.
     """
     path = sharp_s_bend_path()
     on_path = {"rejoin_distance": 0.0}

@@ -307,7 +307,7 @@ def _at_speed() -> SafetyLayer:
 
 def test_nominal_inputs_raise_no_fault() -> None:
     verdicts = drive(_at_speed(), 60)
-    assert all(v.fault is None for v in verdicts)
+    assert len(verdicts) == 60 and all(v.fault is None for v in verdicts)
 
 
 def test_a_non_finite_pose_is_a_localization_fault_that_sticks() -> None:
@@ -386,7 +386,7 @@ def test_a_tracker_that_keeps_failing_is_a_controller_fault() -> None:
     flaky = drive(
         _at_speed(), 60, info=lambda k: {"solver_status": "error" if k % 3 else "success"}
     )
-    assert all(v.fault is None for v in flaky)
+    assert len(flaky) == 60 and all(v.fault is None for v in flaky)
 
 
 # ============================================================================ the stack
@@ -654,7 +654,7 @@ def test_the_monitor_measures_how_much_of_the_odometry_the_robot_moves() -> None
     sl = _at_speed()
     # the body moves 75 % of what the wheels report: slip, but not a fault
     verdicts = drive(sl, 40, pose_at=lambda k: (0.75 * 0.3 * k * PERIOD, 0.0, 0.0))
-    assert all(v.fault is None for v in verdicts)
+    assert len(verdicts) == 40 and all(v.fault is None for v in verdicts)
     assert 0.7 <= sl.monitor.drive_share <= 0.85
     clean = _at_speed()
     drive(clean, 40)
