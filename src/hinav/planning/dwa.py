@@ -29,6 +29,7 @@ import numpy as np
 
 from hinav._types import BoolArray, FloatArray
 from hinav.core.models import Robot
+from hinav.interfaces.planning import LocalPathStatus
 from hinav.planning.critics import (
     CRITICS,
     Critic,
@@ -138,7 +139,7 @@ class LocalPathResult:
         first: The first cycle's result (for the decision trace).
     """
 
-    status: str
+    status: LocalPathStatus
     poses: FloatArray
     commands: FloatArray
     iterations: int
@@ -147,7 +148,7 @@ class LocalPathResult:
 
     @property
     def reached(self) -> bool:
-        return self.status == "reached"
+        return self.status is LocalPathStatus.REACHED
 
 
 class DWAPlanner:
@@ -445,7 +446,7 @@ class DWAPlanner:
         turned = 0.0
         prev_yaw = float(start[2])
         first: DWAResult | None = None
-        status = "timeout"
+        status = LocalPathStatus.TIMEOUT
         it = 0
         while it < max_iter:
             it += 1
@@ -465,7 +466,7 @@ class DWAPlanner:
                 first = res
             if not res.ok:
                 if abs(vel[0]) < 1e-6 and abs(vel[1]) < 1e-6:
-                    status = "blocked"  # at rest and nothing admissible: truly stuck
+                    status = LocalPathStatus.BLOCKED  # at rest and nothing admissible: truly stuck
                     break
                 # no admissible velocity while moving: brake (the emergency stop of V_a)
                 res.command = self.braking_command(vel, applied)
@@ -496,21 +497,21 @@ class DWAPlanner:
             dist = float(np.linalg.norm(state[:2] - goal))
             history.append(dist)
             if stop is not None:
-                status = "reached"
+                status = LocalPathStatus.REACHED
                 break
             if length > max_length:
-                status = "timeout"
+                status = LocalPathStatus.TIMEOUT
                 break
             turned += float(np.sum(np.abs(np.diff(np.concatenate([[prev_yaw], seg[:, 2]])))))
             prev_yaw = float(seg[-1, 2])
             if turned > gen.max_turn:
-                status = "stalled"  # circling
+                status = LocalPathStatus.STALLED  # circling
                 break
             if (
                 len(history) > stall_iter
                 and history[-stall_iter - 1] - min(history[-stall_iter:]) < gen.stall_progress
             ):
-                status = "stalled"
+                status = LocalPathStatus.STALLED
                 break
         return LocalPathResult(
             status=status,
