@@ -121,3 +121,37 @@ def test_measurements_are_written_and_merged(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert "measurements.md" in res.output.replace("\n", "")  # rich wraps long paths
     assert target.read_text() == text
+
+
+def test_a_complete_sweep_exits_0_even_when_episodes_fail_and_1_when_trials_cannot_run(
+    toy: Suite, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The documented exit codes of ``hinav bench``: an episode that does not succeed is
+    a result (exit 0); a trial that could not run (an unknown component) is exit 1."""
+    import sys
+
+    from hinav.cli import main
+
+    stuck = replace(
+        TOY,
+        name="toy-stuck",
+        methods=(  # it creeps: the progress checker ends it stuck
+            Method(name="blind", planner="none", controller="pid", planner_params={"speed": 0.001}),
+        ),
+    )
+    broken = replace(
+        TOY, name="toy-broken", methods=(Method(name="x", planner="no-such", controller="pid"),)
+    )
+    SUITES.register("toy-stuck")(stuck)
+    SUITES.register("toy-broken")(broken)
+    codes = {}
+    for name in ("toy-stuck", "toy-broken"):
+        argv = ["hinav", "bench", name, "--jobs", "1", "--no-progress", "--no-report"]
+        monkeypatch.setattr(sys, "argv", [*argv, "--out", str(tmp_path / name)])
+        with pytest.raises(SystemExit) as exit_:
+            main()
+        codes[name] = exit_.value.code
+    with Store(tmp_path / "toy-stuck" / "results.sqlite") as store:
+        (record,) = store.records()
+    assert record.status not in ("succeeded", "error")
+    assert codes == {"toy-stuck": 0, "toy-broken": 1}
