@@ -20,6 +20,7 @@ the store, the hinav version, the seeds, the hosts and the date of the last tria
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Sequence
 from pathlib import Path as FsPath
@@ -28,6 +29,7 @@ from typing import Any
 from hinav.bench.store import TrialRecord
 from hinav.bench.suites import SUITES
 from hinav.bench.tables import fmt_rate, fmt_stat, md_table, mean_ci
+from hinav.errors import InputError
 
 TITLE = "# Measured figures"
 _BLOCK = re.compile(r"<!-- begin: (?P<key>[^>]+?) -->\n(?P<body>.*?)<!-- end: (?P=key) -->\n", re.S)
@@ -162,6 +164,55 @@ def merge(existing: str, blocks: dict[str, list[str]]) -> str:
     return "\n".join(out)
 
 
+def existing_measurements(path: str | FsPath) -> str:
+    """The text of the measurements file ``path`` (``""`` when absent), checked to be one
+    hinav generated and that can be rewritten: a user's own file is never overwritten.
+
+    Raises:
+        InputError: ``path`` is a directory, not a UTF-8 file hinav wrote (its title, balanced
+            section markers), or cannot be written.
+    """
+    target = FsPath(path)
+    option = "--measurements"
+    if target.is_dir():
+        raise InputError("is a directory, not a file", source=target, field=option)
+    text = ""
+    try:
+        if target.exists():
+            text = target.read_text(encoding="utf-8")
+            begins = text.count("<!-- begin: ")
+            if (
+                not text.startswith(TITLE)
+                or begins != len(_BLOCK.findall(text))
+                or (begins != text.count("<!-- end: "))
+            ):
+                raise InputError(
+                    f"is not a measurements file written by hinav (it starts with {TITLE!r} "
+                    "and holds only its sections): refusing to overwrite it",
+                    source=target,
+                    field=option,
+                )
+        if target.exists():
+            with target.open("a", encoding="utf-8"):
+                pass  # writable (appending nothing changes nothing)
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            probe = target.parent / f".hinav-write-test-{os.getpid()}"
+            probe.write_bytes(b"")
+            probe.unlink()
+    except UnicodeDecodeError:
+        raise InputError(
+            "is not a measurements file written by hinav (not UTF-8 text)",
+            source=target,
+            field=option,
+        ) from None
+    except OSError as exc:
+        raise InputError(
+            f"cannot write this file ({exc.strerror or exc})", source=target, field=option
+        ) from None
+    return text
+
+
 def write_measurements(
     path: str | FsPath,
     summary: dict[str, Any],
@@ -188,9 +239,13 @@ def write_measurements(
     perf = source / "perf.json"
     if perf.is_file():
         blocks[PERF_KEY] = perf_block(json.loads(perf.read_text()), str(perf))
-    existing = target.read_text() if target.is_file() else ""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(merge(existing, blocks))
+    existing = existing_measurements(target)
+    try:
+        target.write_text(merge(existing, blocks), encoding="utf-8")
+    except OSError as exc:
+        raise InputError(
+            f"cannot write this file ({exc.strerror or exc})", source=target, field="--measurements"
+        ) from None
     return target
 
 

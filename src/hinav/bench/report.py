@@ -37,7 +37,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from hinav.bench.figures import Figure, suite_paths
-from hinav.bench.measurements import write_measurements
+from hinav.bench.measurements import existing_measurements, write_measurements
 from hinav.bench.store import Store, TrialRecord, read_store
 from hinav.bench.suite import GROUPS
 from hinav.bench.suites import SUITES
@@ -170,6 +170,8 @@ def build_report(
         InputError: No store in ``out_dir``.
     """
     out = FsPath(out_dir)
+    if measurements is not None:
+        existing_measurements(measurements)  # before anything is written
     with read_store(out) as store:
         summary = summarize(store)
         figs: list[Figure] = []

@@ -15,9 +15,11 @@ seed gives identical rows apart from timings and timestamps.
 
 Resume: a trial is skipped when the store holds it with the same config hash
 (:meth:`Suite.config_hash`: method config + generator version and parameters + hinav
-version) and a status other than ``error``. Rows with another hash (stale) and ``error``
-rows (a harness failure, not a result: a missing component, a crashed worker) are run
-again and replaced. Because a row is committed only when its trial is complete, a sweep
+version) and a status other than ``error``; ``error`` rows (a harness failure, not a
+result: a missing component, a crashed worker) are run again and replaced. A store whose
+rows have another hash (another world selection, changed worlds or stacks), or that holds
+suites or methods the resumed sweep does not have, is refused: a store never mixes two
+sweeps. Because a row is committed only when its trial is complete, a sweep
 killed at any moment (SIGKILL included) and resumed loses and repeats nothing; at most the
 trials that were running are run again from scratch. Without ``resume`` a directory that
 already holds results is refused. Resuming with another base seed than the stored one is
@@ -476,7 +478,7 @@ def _same_sweep(store: Store, suites: Sequence[Suite], out: FsPath) -> None:
     if not stored:
         return
     wanted = {s.name for s in suites}
-    if stored != wanted:
+    if stored - wanted:  # a suite of the sweep may have no finished trial yet
         raise InputError(
             f"holds the sweep of {', '.join(sorted(stored))}, not of {', '.join(sorted(wanted))}"
             "; resume with the same suite or choose another --out",
@@ -489,8 +491,8 @@ def _same_sweep(store: Store, suites: Sequence[Suite], out: FsPath) -> None:
             if hashes and hashes != {s.config_hash(m)}:
                 raise InputError(
                     f"suite {s.name!r}, method {m.name!r} was stored with other parameters "
-                    "(the suite's worlds or the method's stack changed since); finish it with "
-                    "the hinav that started it or choose another --out",
+                    "(another world selection, or its worlds or stack changed since): resume "
+                    "it with the selection that started it, or choose another --out",
                     source=out,
                 )
         if methods:

@@ -39,6 +39,8 @@ import functools
 import io
 import json
 import sqlite3
+import zipfile
+import zlib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -86,6 +88,9 @@ CREATE TABLE IF NOT EXISTS logs (
     PRIMARY KEY (suite, method, trial)
 );
 """
+
+LOG_COLUMNS = ("suite", "method", "trial", "config_hash", "scenario", "npz")
+"""The ``logs`` table's columns, in order."""
 
 TRIAL_COLUMNS = (
     "suite",
@@ -280,7 +285,15 @@ def _reading(method: Callable[..., _R]) -> Callable[..., _R]:
     def read(self: Store, *args: Any, **kwargs: Any) -> _R:
         try:
             return method(self, *args, **kwargs)
-        except (sqlite3.DatabaseError, ValueError, TypeError, KeyError, OSError) as exc:
+        except (
+            sqlite3.DatabaseError,
+            ValueError,
+            TypeError,
+            KeyError,
+            OSError,
+            zipfile.BadZipFile,
+            zlib.error,
+        ) as exc:
             reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:80]
             raise InputError(
                 f"the results store is damaged ({reason}); start a new sweep in another --out",
@@ -304,8 +317,8 @@ class Store:
         self.path = FsPath(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         existed = self.path.is_file() and self.path.stat().st_size > 0
+        self._db = sqlite3.connect(str(self.path), timeout=30.0)
         try:
-            self._db = sqlite3.connect(str(self.path), timeout=30.0)
             if existed:
                 self._check_integrity()
             self._db.execute("PRAGMA journal_mode=WAL")
@@ -323,14 +336,30 @@ class Store:
                             ("hinav_version", HINAV_VERSION),
                         ],
                     )
-            elif int(row[0]) != SCHEMA_VERSION:
+            elif str(row[0]) != str(SCHEMA_VERSION):
                 raise InputError(
-                    f"store schema version {row[0]}, this hinav reads {SCHEMA_VERSION}",
+                    f"store schema version {str(row[0])[:20]!r}, this hinav reads {SCHEMA_VERSION}",
                     source=self.path,
                 )
+            self._check_columns()
         except (sqlite3.DatabaseError, UnicodeDecodeError) as exc:
+            self._db.close()
             reason = " ".join(str(exc).split())[:80]
             raise InputError(f"not a hinav results store ({reason})", source=self.path) from None
+        except BaseException:
+            self._db.close()  # no connection outlives a refused file
+            raise
+
+    def _check_columns(self) -> None:
+        """The tables have hinav's columns (a store of another layout is refused, not
+        written into and reported as a broken worker pool)."""
+        for table, wanted in (("trials", TRIAL_COLUMNS), ("logs", LOG_COLUMNS)):
+            have = tuple(str(r[1]) for r in self._db.execute(f"PRAGMA table_info({table})"))
+            if have != tuple(wanted):
+                raise InputError(
+                    f"table {table} has the columns {', '.join(have)[:80]}, not hinav's",
+                    source=self.path,
+                )
 
     def _check_integrity(self) -> None:
         """Refuse a damaged file before anything resumes or reports from it."""
@@ -377,7 +406,19 @@ class Store:
 
     # ------------------------------------------------------------------ writing
     def write(self, record: TrialRecord) -> None:
-        """Insert (or replace) one trial and its log in one committed transaction."""
+        """Insert (or replace) one trial and its log in one committed transaction; a store
+        that cannot take it (a full disk, a damaged file) is an :class:`InputError`."""
+        try:
+            self._write(record)
+        except sqlite3.Error as exc:
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:80]
+            raise InputError(
+                f"cannot store trial {record.trial} of {record.suite}/{record.method} "
+                f"({reason}); the trials stored before it are kept",
+                source=self.path,
+            ) from None
+
+    def _write(self, record: TrialRecord) -> None:
         placeholders = ", ".join("?" for _ in TRIAL_COLUMNS)
         with self._transaction() as db:
             db.execute(

@@ -229,7 +229,7 @@ class Suite:
 
     def config_hash(self, method: Method) -> str:
         """Hash of the method's config, the generator (name, version, parameters) and hinav's
-        version: a stored trial with another hash is stale and is run again on resume."""
+        version: a store holding trials with another hash is refused on resume."""
         payload = {
             "method": method.config(),
             "generator": {
