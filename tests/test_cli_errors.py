@@ -241,3 +241,24 @@ def test_a_second_run_leaves_no_output_of_the_first(
         assert exit_.value.code == 0
     assert not (tmp_path / "trace.json").exists()  # the first run's trace is gone
     assert (tmp_path / "metrics.json").exists() and (tmp_path / "mine.txt").exists()
+
+
+def test_edge_cases_found_by_review(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A damaged log.npz, a shared ROS 2 launch params file, a private topic without '/'."""
+    from hinav.errors import InputError
+    from hinav.ros2.config import Ros2NodeConfig, load_node_config
+
+    _files(tmp_path)
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "log.npz").write_bytes(b"PK\x03\x04garbage")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["hinav", "export", "run", "--bag", "b.mcap"])
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    assert exit_.value.code == 2
+    shared = "map_server:\n  ros__parameters:\n    yaml_filename: m.yaml\n"
+    (tmp_path / "shared.yaml").write_text(shared + "hinav:\n  ros__parameters:\n    x: 1\n")
+    with pytest.raises(InputError, match=r"hinav\.x: unknown key"):
+        load_node_config(tmp_path / "shared.yaml")  # hinav's node is read, not the first
+    with pytest.raises(ValueError, match="topic name"):
+        Ros2NodeConfig.model_validate({"topics": {"odom": "~odom"}})

@@ -23,7 +23,9 @@ EXIT_INTERRUPTED = 130
 app = typer.Typer(
     name="hinav",
     help="Hierarchical local planning (improved DWA) and curvature-adaptive MPC for mobile "
-    "robots. Exit codes: 0 success, 1 episode/benchmark failed, 2 invalid input.",
+    "robots. Exit codes: 0 success (bench: every trial ran), 1 the episode did not succeed "
+    "(bench: some trials could not run), 2 invalid input (one line), 3 a bug in hinav, "
+    "130/143 stopped by Ctrl-C/SIGTERM.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -108,6 +110,9 @@ def _writable_file(path: FsPath, option: str) -> None:
         raise InputError("is a directory, not a file", source=path, field=option)
     if path.exists() and not path.is_file():
         raise InputError("is not a regular file", source=path, field=option)
+    blocking = next((p for p in path.parents if p.exists()), None)
+    if blocking is not None and not blocking.is_dir():
+        raise InputError(f"{blocking} is a file, not a folder", source=path, field=option)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         _probe(path.parent)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from pathlib import Path as FsPath
 from typing import Annotated, Any
 
@@ -159,8 +161,12 @@ def export(
         _fail_input(InputError("no log.npz here (a `hinav run --out` directory?)", source=log_dir))
     try:
         log = EpisodeLog.load(npz)
-    except (OSError, ValueError, KeyError) as exc:
-        _fail_input(InputError(f"cannot read the log ({exc})", source=npz))
+        missing = [c for c in ("t", "x", "y", "yaw", "v", "omega") if c not in log.columns]
+        if missing:
+            raise ValueError(f"no column {missing[0]!r}")
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        reason = "pickled data" if "pickle" in str(exc) else " ".join(str(exc).split())[:80]
+        _fail_input(InputError(f"not a log written by hinav run ({reason})", source=npz))
         return
     meta = log.meta
     ref = scenario or meta.get("scenario_source") or meta.get("scenario")

@@ -99,7 +99,10 @@ def _parse_pgm(raw: bytes, path: Path) -> tuple[np.ndarray, int]:
         samples = np.frombuffer(body, dtype=">u1" if sample_bytes == 1 else ">u2")
         image = samples.reshape(height, width).astype(dtype)
     else:
-        tokens = re.sub(rb"#[^\n]*", b" ", raw[pos:]).split()
+        text = re.sub(rb"#[^\n]*", b" ", raw[pos:])
+        if len(text) > 16 * count + 4096:  # bound the split below by what the header allows
+            raise _pgm_error(path, f"more text than {count} samples hold")
+        tokens = text.split()
         if len(tokens) != count:
             raise _pgm_error(path, f"{len(tokens)} samples for a {width} x {height} image")
         bad = next((t for t in tokens if not t.isdigit()), None)

@@ -38,12 +38,12 @@ MAX_CONTROL_RATE = 1000.0
 MAX_TIMEOUT = 3600.0
 """[s] Longest staleness timeout accepted."""
 
-_TOPIC = re.compile(r"^~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
+_TOPIC = re.compile(r"^(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
 
 
 def _topic_name(name: str) -> str:
     """A ROS 2 topic name: ``/``-separated tokens of letters, digits and ``_``, each not
-    starting with a digit; optionally absolute (``/``) or private (``~``); no ``//``, no
+    starting with a digit; optionally absolute (``/``) or private (``~/``); no ``//``, no
     trailing ``/`` (the rules of ROS 2's topic and service names)."""
     if not _TOPIC.match(name) or "__" in name:
         raise ValueError(f"not a valid ROS 2 topic name: {excerpt(name)}")
@@ -133,11 +133,13 @@ def load_node_config(path: str | FsPath) -> tuple[Ros2NodeConfig, FsPath]:
     if not isinstance(data, dict):
         raise InputError("a params file must be a YAML mapping", source=p)
     prefix = ""
-    for node, section in data.items():
-        if isinstance(section, dict) and isinstance(section.get(ROS_PARAMS), dict):
-            data = section[ROS_PARAMS]
-            prefix = f"{node}"
-            break
+    nodes = [
+        n for n, v in data.items() if isinstance(v, dict) and isinstance(v.get(ROS_PARAMS), dict)
+    ]
+    if nodes:  # a shared launch file: hinav's own node, else the wildcard, else the only one
+        node = next((n for n in (NODE_NAME, "/**") if n in nodes), nodes[0])
+        data = data[node][ROS_PARAMS]
+        prefix = f"{node}"
     config = validate(Ros2NodeConfig, data, source=p, prefix=prefix)
     return config, p.parent
 
