@@ -70,6 +70,22 @@ CASES: list[tuple[str, Callable[[Path], None], list[str], int, list[str]]] = [
     ("negative seed", _nothing, ["run", "s.yaml", "--seed", "-1"], 2, ["--seed"]),
     ("seed not a number", _nothing, ["run", "s.yaml", "--seed", "x"], 2, ["--seed"]),
     ("unknown option", _nothing, ["run", "--nope"], 2, ["--nope"]),
+    ("unknown planner", _nothing, ["run", "s.yaml", "--planner", "foo"], 2, ["--planner", "foo"]),
+    ("unknown controller", _nothing, ["run", "s.yaml", "--controller", "MPC"], 2, ["--controller"]),
+    (
+        "sub-goal rule for no planner",
+        _nothing,
+        ["run", "s.yaml", "--planner", "none", "--subgoal", "fixed"],
+        2,
+        ["--subgoal", "takes no sub-goal rule"],
+    ),
+    (
+        "ros2 params missing scenario",
+        _write("r.yaml", "hinav:\n  ros__parameters:\n    scenario: nosuch.yaml\n"),
+        ["validate", "r.yaml"],
+        2,
+        ["r.yaml", "scenario", "nosuch.yaml", "file not found"],
+    ),
     ("unknown command", _nothing, ["nope"], 2, ["nope"]),
     (
         "name with a path",

@@ -108,7 +108,7 @@ def run(
                 on_cycle=on_cycle,
             )
     except InputError as exc:
-        _fail_input(exc)
+        _fail_input(_as_option(exc, planner=planner, controller=controller, subgoal=subgoal))
         return
     # where the scenario came from, so that `hinav export` can load it again
     if scn.source is not None:
@@ -186,6 +186,22 @@ def run(
     style = "green" if result.success else "red"
     console.print(f"[{style}]{result.status}[/] in {result.metrics['time_s']:.1f} s")
     raise typer.Exit(EXIT_OK if result.success else EXIT_FAILED)
+
+
+def _as_option(
+    exc: InputError, *, planner: str | None, controller: str | None, subgoal: str | None
+) -> InputError:
+    """An error in a value the user gave as an option names the option, not the field of
+    the scenario it was put in (``--planner``, not ``planner.name``)."""
+    given = {"planner.name": planner, "controller.name": controller, "planner.subgoal": subgoal}
+    option = {"planner.name": "--planner", "controller.name": "--controller"}
+    option["planner.subgoal"] = "--subgoal"
+    if exc.field in given and given[exc.field] is not None:
+        reason = exc.reason
+        if exc.field == "planner.subgoal" and reason == "unknown key":
+            reason = f"planner {planner or 'of the scenario'!r} takes no sub-goal rule"
+        return InputError(reason, field=option[exc.field])
+    return exc
 
 
 @contextmanager

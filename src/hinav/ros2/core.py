@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -26,7 +27,14 @@ from hinav.errors import HinavError, InputError
 from hinav.io.mapio import load_map
 from hinav.nav.navigator import Navigator
 from hinav.ros2.config import Ros2NodeConfig
-from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario, load_scenario
+from hinav.scenario.spec import (
+    BUILTIN_MAPS,
+    Scenario,
+    ScenarioSpec,
+    build_scenario,
+    builtin_maps,
+    load_scenario,
+)
 from hinav.scenario.stack import build_navigator, resolve_global_path
 
 
@@ -88,7 +96,14 @@ class NavigatorCore:
             target: str | FsPath = cfg.scenario
             if not ref.is_absolute() and (self.base / ref).exists():
                 target = self.base / ref
-            scn = load_scenario(target)
+            try:
+                scn = load_scenario(target)
+            except InputError as exc:
+                raise InputError(
+                    f"{exc} (resolved against {self.base.resolve()})",
+                    source=self.source if self.source is not None else "params",
+                    field="scenario",
+                ) from None
             spec = scn.spec.model_dump()
             sections = {k: spec[k] for k in ("robot", "planner", "controller")}
             for k in ("planner", "controller"):
@@ -206,8 +221,12 @@ class NavigatorCore:
         return data
 
     def _map_path(self) -> FsPath:
-        m = FsPath(str(self.config.map))
-        return m if m.is_absolute() else (self.base / m).resolve()
+        name = str(self.config.map)
+        m = FsPath(name)
+        path = m if m.is_absolute() else (self.base / m).resolve()
+        if not path.is_file() and name in builtin_maps():  # a map shipped with hinav
+            return FsPath(str(resources.files(BUILTIN_MAPS) / f"{name}.yaml"))
+        return path
 
     def _build(self, kind: str, value: FloatArray, pose: FloatArray) -> None:
         points: FloatArray | None
