@@ -64,7 +64,7 @@ def print_metrics(metrics: dict[str, Any], keys: list[str]) -> None:
 
 SUMMARY_KEYS = [
     "status", "time_s", "path_length_m", "iae_x", "iae_y", "iae_x_global", "iae_y_global",
-    "min_clearance_m", "control_ms_mean", "control_ms_p95", "avoidance_time_s",
+    "min_clearance_m", "avoidance_time_s",
 ]  # fmt: skip
 
 

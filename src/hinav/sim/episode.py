@@ -169,6 +169,7 @@ def run_episode(
         time_s=sim.time,
         path_length_m=odometer,
         safety_distance=scenario.robot.safety_margin,
+        control_period=scenario.spec.sim.control_period,
     )
     metrics.update(
         {"scenario": scenario.name, "planner": p_name, "controller": c_name, "seed": seed}

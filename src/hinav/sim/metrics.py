@@ -19,8 +19,9 @@ METRIC_KEYS = (
     "status", "success", "time_s", "path_length_m", "iae_x", "iae_y", "iae_x_global",
     "iae_y_global", "mean_error_x", "mean_error_y", "mean_error_x_global",
     "mean_error_y_global", "max_lateral_error_global", "min_clearance_m",
-    "time_near_obstacles_pct", "control_ms_mean", "control_ms_p95", "control_ms_max",
-    "path_smoothness", "velocity_smoothness", "avoidance_time_s", "mode_switches",
+    "time_near_obstacles_pct", "control_ms_mean", "control_ms_p95", "control_ms_p99",
+    "control_ms_max", "control_ms_overruns", "path_smoothness", "velocity_smoothness",
+    "avoidance_time_s", "mode_switches",
     "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
     "safety_turns",
 )  # fmt: skip
@@ -40,6 +41,7 @@ def episode_metrics(
     time_s: float,
     path_length_m: float,
     safety_distance: float = 0.1,
+    control_period: float | None = None,
 ) -> dict[str, Any]:
     """Compute the metrics of one episode from its log.
 
@@ -49,6 +51,8 @@ def episode_metrics(
         time_s: Episode duration [s].
         path_length_m: Distance driven [m] (integrated at the physics rate).
         safety_distance: MRPB's ``d_safe`` [m] for ``time_near_obstacles_pct``.
+        control_period: The control period T [s]; ``control_ms_overruns`` counts the cycles
+            whose wall-clock time exceeded it (``None`` without a period).
 
     Returns:
         A JSON-ready dict with at least the keys of :data:`METRIC_KEYS`; values that do
@@ -85,9 +89,14 @@ def episode_metrics(
     if ms is not None and len(ms):
         out["control_ms_mean"] = float(np.mean(ms))
         out["control_ms_p95"] = float(np.percentile(ms, 95))
+        out["control_ms_p99"] = float(np.percentile(ms, 99))
         out["control_ms_max"] = float(np.max(ms))
+        out["control_ms_overruns"] = (
+            int(np.sum(ms > 1e3 * control_period)) if control_period is not None else None
+        )
     else:
         out["control_ms_mean"] = out["control_ms_p95"] = out["control_ms_max"] = None
+        out["control_ms_p99"] = out["control_ms_overruns"] = None
 
     pos = np.column_stack([log["x"], log["y"]])
     if len(pos) >= 3:
