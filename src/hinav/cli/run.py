@@ -182,14 +182,15 @@ def run(
             f"[cyan]{result.controller}[/], seed {result.seed}"
         )
         print_metrics(result.metrics, SUMMARY_KEYS)
-        console.print("wrote " + ", ".join(str(p) for p in written))
+        console.print("wrote " + ", ".join(str(p) for p in written), soft_wrap=True)
     m = result.metrics
     if not quiet and m.get("control_ms_mean") is not None:
         period_ms = 1e3 * scn.spec.sim.control_period
         console.print(
             f"cycle time: mean {m['control_ms_mean']:.1f} ms, p99 {m['control_ms_p99']:.1f} ms, "
             f"max {m['control_ms_max']:.1f} ms; {m['control_ms_overruns']} of {m['cycles']} "
-            f"cycles over the {period_ms:.0f} ms control period (wall clock)"
+            f"cycles over the {period_ms:.0f} ms control period (wall clock)",
+            soft_wrap=True,
         )
     style = "green" if result.success else "red"
     console.print(f"[{style}]{result.status}[/] in {result.metrics['time_s']:.1f} s")
