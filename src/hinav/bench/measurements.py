@@ -20,7 +20,6 @@ the store, the hinav version, the seeds, the hosts and the date of the last tria
 from __future__ import annotations
 
 import json
-import os
 import re
 from collections.abc import Sequence
 from pathlib import Path as FsPath
@@ -30,6 +29,7 @@ from hinav.bench.store import TrialRecord
 from hinav.bench.suites import SUITES
 from hinav.bench.tables import fmt_rate, fmt_stat, md_table, mean_ci
 from hinav.errors import InputError
+from hinav.io.outputs import writable_file
 
 TITLE = "# Measured figures"
 _BLOCK = re.compile(r"<!-- begin: (?P<key>[^>]+?) -->\n(?P<body>.*?)<!-- end: (?P=key) -->\n", re.S)
@@ -192,14 +192,6 @@ def existing_measurements(path: str | FsPath) -> str:
                     source=target,
                     field=option,
                 )
-        if target.exists():
-            with target.open("a", encoding="utf-8"):
-                pass  # writable (appending nothing changes nothing)
-        else:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            probe = target.parent / f".hinav-write-test-{os.getpid()}"
-            probe.write_bytes(b"")
-            probe.unlink()
     except UnicodeDecodeError:
         raise InputError(
             "is not a measurements file written by hinav (not UTF-8 text)",
@@ -208,8 +200,9 @@ def existing_measurements(path: str | FsPath) -> str:
         ) from None
     except OSError as exc:
         raise InputError(
-            f"cannot write this file ({exc.strerror or exc})", source=target, field=option
+            f"cannot read this file ({exc.strerror or exc})", source=target, field=option
         ) from None
+    writable_file(target, option)
     return text
 
 

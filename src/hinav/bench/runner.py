@@ -48,6 +48,7 @@ from hinav import __version__ as HINAV_VERSION
 from hinav.bench.store import STORE_NAME, Store, TrialRecord, encode_log, utc_now
 from hinav.bench.suites import Method, Suite, resolve_suites, trial_seed
 from hinav.errors import InputError
+from hinav.io.outputs import writable_dir
 
 HORIZON_COLUMNS = ("np", "nc")
 """Log columns summarised into deterministic metrics ``<col>_mean``, ``_min``, ``_max``."""
@@ -400,17 +401,7 @@ def run_suite(
     seed = _check_int("--seed", seed, 0)
     keep_logs = _check_int("--keep-logs", keep_logs, 0)
     out = FsPath(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source=out, field="--out")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".hinav-write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise InputError(
-            f"cannot write into this directory ({exc.strerror or exc})", source=out, field="--out"
-        ) from None
+    writable_dir(out, "--out")
     store_file = out / STORE_NAME
     result = SweepResult(out_dir=out, suites=[s.name for s in suites])
     t_start = time.perf_counter()

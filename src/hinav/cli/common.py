@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path as FsPath
 from typing import Any
@@ -83,43 +82,6 @@ RUN_OUTPUTS = (
     "episode.mp4", "episode.gif",
 )  # fmt: skip
 """What ``hinav run`` writes into its directory (and removes there before writing)."""
-
-
-def _probe(directory: FsPath) -> None:
-    probe = directory / f".hinav-write-test-{os.getpid()}"
-    probe.write_bytes(b"")
-    probe.unlink()
-
-
-def _writable_dir(path: FsPath, option: str) -> None:
-    """Make ``path`` and check that files can be written into it (before a long run)."""
-    if path.exists() and not path.is_dir():
-        raise InputError("is a file, not a directory", source=path, field=option)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        _probe(path)
-    except OSError as exc:
-        raise InputError(
-            f"cannot write into this directory ({exc.strerror or exc})", source=path, field=option
-        ) from None
-
-
-def _writable_file(path: FsPath, option: str) -> None:
-    """Check that the file ``path`` can be written (its folder is made if needed)."""
-    if path.is_dir():
-        raise InputError("is a directory, not a file", source=path, field=option)
-    if path.exists() and not path.is_file():
-        raise InputError("is not a regular file", source=path, field=option)
-    blocking = next((p for p in path.parents if p.exists()), None)
-    if blocking is not None and not blocking.is_dir():
-        raise InputError(f"{blocking} is a file, not a folder", source=path, field=option)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        _probe(path.parent)
-    except OSError as exc:
-        raise InputError(
-            f"cannot write this file ({exc.strerror or exc})", source=path, field=option
-        ) from None
 
 
 def _clear_run_outputs(directory: FsPath) -> None:

@@ -14,7 +14,6 @@ from hinav.cli.common import (
     _fmt,
     _read_trace,
     _require,
-    _writable_file,
     app,
     console,
     err_console,
@@ -23,6 +22,7 @@ from hinav.errors import (
     EXIT_INVALID,
     InputError,
 )
+from hinav.io.outputs import writable_file
 
 
 @app.command()
@@ -192,7 +192,7 @@ def export(
         )
         raise typer.Exit(EXIT_INVALID) from None
     try:
-        _writable_file(bag, "--bag")
+        writable_file(bag, "--bag")
         trace = _read_trace(log_dir / "trace.json", log.columns["t"])
     except InputError as exc:
         _fail_input(exc)

@@ -15,8 +15,6 @@ from hinav.cli.common import (
     _clear_run_outputs,
     _fail_input,
     _require,
-    _writable_dir,
-    _writable_file,
     app,
     console,
     err_console,
@@ -28,6 +26,7 @@ from hinav.errors import (
     EXIT_OK,
     InputError,
 )
+from hinav.io.outputs import writable_dir, writable_file
 
 
 @app.command()
@@ -86,9 +85,9 @@ def run(
         else:
             scn = load_scenario(scenario)
         out_dir = out if out is not None else FsPath("out") / scn.name
-        _writable_dir(out_dir, "--out")
+        writable_dir(out_dir, "--out")
         if bag is not None:
-            _writable_file(bag, "--bag")
+            writable_file(bag, "--bag")
         planner_params = None
         if subgoal is not None:
             from hinav.planning.subgoal import SUBGOALS
