@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -28,12 +27,11 @@ from hinav.io.mapio import load_map
 from hinav.nav.navigator import Navigator
 from hinav.ros2.config import Ros2NodeConfig
 from hinav.scenario.spec import (
-    BUILTIN_MAPS,
     Scenario,
     ScenarioSpec,
     build_scenario,
-    builtin_maps,
     load_scenario,
+    resolve_map,
 )
 from hinav.scenario.stack import build_navigator, resolve_global_path
 
@@ -221,12 +219,7 @@ class NavigatorCore:
         return data
 
     def _map_path(self) -> FsPath:
-        name = str(self.config.map)
-        m = FsPath(name)
-        path = m if m.is_absolute() else (self.base / m).resolve()
-        if not path.is_file() and name in builtin_maps():  # a map shipped with hinav
-            return FsPath(str(resources.files(BUILTIN_MAPS) / f"{name}.yaml"))
-        return path
+        return resolve_map(str(self.config.map), self.base.resolve())
 
     def _build(self, kind: str, value: FloatArray, pose: FloatArray) -> None:
         points: FloatArray | None

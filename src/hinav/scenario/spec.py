@@ -232,6 +232,17 @@ def builtin_maps() -> list[str]:
     return sorted(p.name.removesuffix(".yaml") for p in files.iterdir() if p.name.endswith(".yaml"))
 
 
+def resolve_map(ref: str, base: FsPath | None) -> FsPath:
+    """The map_server YAML ``ref`` names: a path (relative to ``base``), else a map shipped
+    with hinav by name (:func:`builtin_maps`); the path as given when neither exists."""
+    path = FsPath(ref)
+    if not path.is_absolute() and base is not None:
+        path = base / path
+    if not path.is_file() and ref in builtin_maps():
+        return FsPath(str(resources.files(BUILTIN_MAPS) / f"{ref}.yaml"))
+    return path
+
+
 def builtin_path(name: str) -> FsPath:
     """The file of a built-in scenario."""
     ref = resources.files(BUILTIN_PACKAGE) / f"{name}.yaml"
@@ -275,11 +286,7 @@ def _load_grid(
 ) -> OccupancyGrid:
     from hinav.io.mapio import load_map
 
-    map_path = FsPath(ref)
-    if not map_path.is_absolute() and base is not None:
-        map_path = base / map_path
-    if not map_path.is_file() and ref in builtin_maps():
-        map_path = FsPath(str(resources.files(BUILTIN_MAPS) / f"{ref}.yaml"))
+    map_path = resolve_map(ref, base)
     if not map_path.is_file():
         known = ", ".join(builtin_maps())
         raise InputError(
