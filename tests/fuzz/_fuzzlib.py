@@ -40,12 +40,22 @@ HANG_S = float(os.environ.get("HINAV_FUZZ_HANG_S", "30"))
 """An input that keeps hinav busy this long [s] is a hang."""
 
 
+RANDOM = os.environ.get("HINAV_FUZZ_RANDOM", "") not in ("", "0")
+"""Draw fresh inputs in ``make test`` too (it replays a fixed sequence by default)."""
+
+
 def fuzz_settings(examples: int) -> settings:
-    """Hypothesis settings for a fuzz target: no deadline, no example database."""
+    """Hypothesis settings for a fuzz target: no deadline, no example database.
+
+    The short run (``make test``, CI) replays the same derandomised inputs every time, so
+    a CI result is reproducible; the long run (``make test-slow``) and
+    ``HINAV_FUZZ_RANDOM=1`` draw fresh ones, to find what the fixed sequence does not.
+    """
     return settings(
         max_examples=examples,
         deadline=None,
         database=None,
+        derandomize=examples < LONG_EXAMPLES and not RANDOM,
         suppress_health_check=[
             HealthCheck.too_slow,
             HealthCheck.data_too_large,

@@ -39,6 +39,8 @@ SCENARIO_CRASHES = [
     (("global_path", "spacing"), 1e-9, "global_path.spacing"),  # 4e9 path points
     (("world", "obstacles", 3, "moving", "waypoints", 0, 0), 1.3e154, "world.obstacles"),
     (("robot", "max_speed"), 1.2e77, "robot"),  # overflow in the MPC set-up
+    (("robot", "max_accel"), 2.225073858507e-311, "robot"),  # NaN rollout grid in safety
+    (("robot", "max_yaw_accel"), 1e-300, "robot"),
     (("sensor", "lidar", "beams"), 90_000_000, "sensor.lidar.beams"),  # MemoryError
     (("sensor", "lidar", "range"), 1e6, "sensor.lidar.range"),
     (("controller", "horizon"), 6_000_000, "controller"),  # casadi Map::init failure
@@ -77,8 +79,9 @@ def test_fuzzed_scenario_crashes_are_validation_errors(
 
 def test_a_robot_that_barely_brakes_gets_a_coarser_stopping_rollout(tmp_path: Path) -> None:
     """max_accel 5e-10 m/s^2 asked the safety layer for a 1e9-sample rollout (MemoryError);
-    now the sample step grows instead."""
-    assert scenario_file(dump(edited(("robot", "max_accel"), 5e-10)), tmp_path) == "ok"
+    now the sample step grows instead, down to the smallest limit hinav accepts (below it,
+    a denormal limit made the stopping time infinite: refused, see SCENARIO_CRASHES)."""
+    assert scenario_file(dump(edited(("robot", "max_accel"), 1e-3)), tmp_path) == "ok"
 
 
 def test_a_key_with_a_newline_is_named_on_one_line() -> None:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 
 from hinav._types import FloatArray
 from hinav.config import Config, PosFloat
@@ -66,6 +66,10 @@ def _sinc_ca(a: Any) -> Any:
     return ca.if_else(small, 1.0 - a2 / 6.0 + a2 * a2 / 120.0, ca.sin(safe) / safe)
 
 
+MIN_LIMIT = 1e-3
+"""Smallest positive speed, yaw-rate and acceleration limit [m/s, rad/s, m/s^2, rad/s^2]."""
+
+
 class RobotLimits(Config):
     """Velocity and acceleration limits of a robot (SPEC section 1 and Table 1)."""
 
@@ -83,6 +87,14 @@ class RobotLimits(Config):
         None, description="Maximum braking deceleration [m/s^2]; defaults to max_accel."
     )
     max_yaw_accel: PosFloat = Field(2.0, description="Maximum |yaw acceleration| [rad/s^2].")
+
+    @field_validator("max_speed", "max_yaw_rate", "max_accel", "max_decel", "max_yaw_accel")
+    @classmethod
+    def _not_vanishing(cls, value: float | None, info: ValidationInfo) -> float | None:
+        # a limit of a denormal size makes stopping times and horizons overflow to inf
+        if value is not None and value < MIN_LIMIT:
+            raise ValueError(f"must be at least {MIN_LIMIT:g} (SI units), got {value!r}")
+        return value
 
     @property
     def braking(self) -> float:
