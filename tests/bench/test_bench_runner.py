@@ -22,7 +22,7 @@ from hinav.bench.runner import run_suite
 from hinav.bench.store import STORE_NAME, open_store, read_store
 from hinav.bench.suites import SUITES, Method, SmokeWorld, Suite, trial_seed
 from hinav.errors import InputError
-from hinav.sim.metrics import METRIC_KEYS
+from hinav.sim.metrics import METRIC_KEYS, wall_clock
 
 DRIVER = Path(__file__).with_name("_driver.py")
 SMOKE = SUITES.get("smoke")
@@ -83,7 +83,7 @@ def test_smoke_suite_end_to_end_into_sqlite_and_report(reference: Path) -> None:
         assert suite == "smoke" and seed == SEED and tseed == trial_seed(SEED, trial)
         assert status == "succeeded"
         m, t = json.loads(metrics), json.loads(timings)
-        assert set(METRIC_KEYS) - {k for k in METRIC_KEYS if "_ms" in k} <= set(m)
+        assert {k for k in METRIC_KEYS if not wall_clock(k)} <= set(m)
         assert not any("_ms" in k for k in m)  # wall-clock numbers live in timings
         assert t["wall_s"] > 0 and t["control_ms_mean"] > 0
         assert 5.5 < m["path_length_m"] < 6.5

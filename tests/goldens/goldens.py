@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from hinav.sim.metrics import wall_clock
+
 DATA = Path(__file__).with_name("data")
 SEED = 0
 
@@ -69,7 +71,7 @@ def scenario_of(case: Case) -> Any:
 
 def _metrics_json(metrics: dict[str, Any]) -> str:
     """The deterministic metrics (wall-clock ones dropped), as canonical JSON."""
-    kept = {k: v for k, v in metrics.items() if "_ms" not in k}
+    kept = {k: v for k, v in metrics.items() if not wall_clock(k)}
     return json.dumps(kept, sort_keys=True, default=str)
 
 

@@ -53,7 +53,14 @@ from hinav.bench.tables import (
 )
 
 SKIP_METRICS = frozenset({"seed", "success"})
-TIMING_COLUMNS = ("control_ms_mean", "solve_ms_mean", "solve_ms_max")
+TIMING_COLUMNS = (
+    "control_ms_mean",
+    "control_ms_p99",
+    "control_ms_max",
+    "deadline_overruns",
+    "solve_ms_mean",
+    "solve_ms_max",
+)
 
 
 def _numeric_keys(records: Sequence[TrialRecord], attr: str) -> list[str]:

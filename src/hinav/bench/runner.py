@@ -49,6 +49,7 @@ from hinav.bench.store import STORE_NAME, Store, TrialRecord, encode_log, utc_no
 from hinav.bench.suites import Method, Suite, resolve_suites, trial_seed
 from hinav.errors import InputError
 from hinav.io.outputs import writable_dir
+from hinav.sim.metrics import wall_clock
 
 HORIZON_COLUMNS = ("np", "nc")
 """Log columns summarised into deterministic metrics ``<col>_mean``, ``_min``, ``_max``."""
@@ -110,7 +111,12 @@ def _stats(values: np.ndarray) -> dict[str, float]:
     v = v[np.isfinite(v)]
     if not len(v):
         return {}
-    return {"mean": float(np.mean(v)), "p95": float(np.percentile(v, 95)), "max": float(v.max())}
+    return {
+        "mean": float(np.mean(v)),
+        "p95": float(np.percentile(v, 95)),
+        "p99": float(np.percentile(v, 99)),
+        "max": float(v.max()),
+    }
 
 
 def error_record(
@@ -155,7 +161,7 @@ def run_trial(task: TrialTask) -> TrialRecord:
             controller_params=dict(task.method.controller_params),
             seed=trial_seed(task.seed, task.trial),
         )
-        metrics = {k: v for k, v in result.metrics.items() if "_ms" not in k}
+        metrics = {k: v for k, v in result.metrics.items() if not wall_clock(k)}
         for col in HORIZON_COLUMNS:
             if col in result.log.columns:
                 vals = result.log[col][np.isfinite(result.log[col])]
@@ -173,6 +179,7 @@ def run_trial(task: TrialTask) -> TrialRecord:
         timings: dict[str, Any] = {"wall_s": wall}
         for name, values in result.log.timing.items():
             timings.update({f"{name}_{k}": v for k, v in _stats(values).items()})
+        timings.update({k: v for k, v in result.metrics.items() if wall_clock(k)})
         npz = None
         if task.keep_log:
             npz = encode_log(

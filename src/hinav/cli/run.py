@@ -188,7 +188,8 @@ def run(
         console.print(
             f"cycle time: mean {m['control_ms_mean']:.1f} ms, p99 {m['control_ms_p99']:.1f} ms, "
             f"max {m['control_ms_max']:.1f} ms; {m['control_ms_overruns']} of {m['cycles']} "
-            f"cycles over the {period_ms:.0f} ms control period (wall clock)",
+            f"cycles over the {period_ms:.0f} ms control period, {m['deadline_overruns']} over "
+            "the cycle's budget (wall clock)",
             soft_wrap=True,
         )
     style = "green" if result.success else "red"

@@ -19,6 +19,7 @@ The navigator is pure computation: it never touches the simulator.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +37,7 @@ from hinav.interfaces.types import (
     Tracker,
     TrackerOutput,
 )
+from hinav.nav.deadlines import CycleBudget
 from hinav.nav.safety import Fault, SafetyLayer
 
 
@@ -50,6 +52,8 @@ class CycleResult:
         info: Scalars for the log from both layers (and the safety layer's).
         fault: The fault the safety layer detected (this cycle or before), or ``None``:
             the command is a stop and the episode should end once the robot is at rest.
+        stage_timing: ``<stage>_ms`` wall-clock times [ms] of the stages and their
+            overruns of the :class:`~hinav.nav.deadlines.CycleBudget` (0/1).
     """
 
     command: FloatArray
@@ -58,10 +62,13 @@ class CycleResult:
     info: dict[str, float | int | str] = field(default_factory=dict)
     fault: Fault | None = None
 
+    stage_timing: dict[str, float] = field(default_factory=dict)
+
     @property
     def timing(self) -> dict[str, float]:
-        """The components' wall-clock measurements [ms] (kept out of the log)."""
-        return self.tracker.timing
+        """The components' and the stages' wall-clock measurements [ms] and deadline
+        overruns (0/1) (kept out of the log)."""
+        return {**self.tracker.timing, **self.stage_timing}
 
     @property
     def mode(self) -> Mode:
@@ -80,6 +87,7 @@ class Navigator:
         tracker: The tracking controller.
         global_path: The global path.
         safety: The safety layer run after the tracker, or ``None`` (the bare stack).
+        budget: The cycle's and the stages' wall-clock budgets (overruns are counted).
     """
 
     def __init__(
@@ -88,7 +96,9 @@ class Navigator:
         tracker: Tracker,
         global_path: Path,
         safety: SafetyLayer | None = None,
+        budget: CycleBudget | None = None,
     ) -> None:
+        self.budget = budget if budget is not None else CycleBudget()
         self.planner = planner
         self.tracker = tracker
         self.global_path = global_path
@@ -108,12 +118,17 @@ class Navigator:
     def step(self, obs: Observation, *, trace: bool = False) -> CycleResult:
         """Plan and track for one cycle; ``trace`` asks the planner for its decision trace."""
         safety = self.safety
+        clock = time.perf_counter
+        t0 = clock()
         usable = bool(np.all(np.isfinite(obs.pose)) and np.all(np.isfinite(obs.velocity)))
         if safety is not None and (safety.faulted or not usable):
             plan, out = self._idle(trace)  # nothing to plan on: the safety layer stops
+            t1 = t2 = clock()
         else:
             plan = self.planner.plan(obs, trace=trace)
+            t1 = clock()
             out = self.tracker.track(obs, plan.reference)
+            t2 = clock()
             self._last_plan = plan
         command = np.asarray(out.command, dtype=float)
         info: dict[str, float | int | str] = {}
@@ -125,7 +140,13 @@ class Navigator:
             command = verdict.command
             info.update(verdict.info())
             fault = verdict.fault
-        return CycleResult(command=command, plan=plan, tracker=out, info=info, fault=fault)
+        t3 = clock()
+        stages = {"plan": 1e3 * (t1 - t0), "track": 1e3 * (t2 - t1), "safety": 1e3 * (t3 - t2)}
+        timing = {f"{k}_ms": v for k, v in stages.items()}
+        timing.update(self.budget.overruns(stages, 1e3 * (t3 - t0)))
+        return CycleResult(
+            command=command, plan=plan, tracker=out, info=info, fault=fault, stage_timing=timing
+        )
 
     def _idle(self, trace: bool) -> tuple[PlanOutput, TrackerOutput]:
         """The last plan (or a stop on the global path) and a zero tracker output."""

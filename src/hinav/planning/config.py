@@ -115,6 +115,32 @@ class PlannerConfig(Config):
         description="Track moving clusters in the scan and avoid where they are going "
         "(beyond the paper; false: every scan point is treated as static).",
     )
+    search_budget: PosInt | None = Field(
+        None,
+        le=100_000,
+        description="DWA evaluations a replan may run per control cycle; one that needs "
+        "more goes on in the next cycles while the reference stays as it is (null: the "
+        "whole replan in one cycle, the paper's reading). Deterministic [-].",
+    )
+    search_cycles: PosInt | None = Field(
+        None,
+        le=1000,
+        description="Cycles a replan may take; then it answers with its best so far (the "
+        "path driven so far, the candidates not tried skipped) rather than plan on from an "
+        "ever older pose (null: no limit) [-].",
+    )
+    search_wait: Bool = Field(
+        True,
+        description="While a replan goes on over several cycles, the reference speed is 0: "
+        "the robot slows down where the replan starts from, rather than drive on towards "
+        "what it is replanning around [-].",
+    )
+    search_deadline: PosFloat | None = Field(
+        None,
+        le=10.0,
+        description="Wall-clock time a replan may run per cycle, from the cycle's start "
+        "(null: none). For a real robot: the log then depends on the machine's speed [s].",
+    )
     tracking: TrackingConfig = Field(default_factory=TrackingConfig)
 
     @field_validator("subgoal")

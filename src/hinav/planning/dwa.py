@@ -45,6 +45,7 @@ from hinav.planning.dwa_config import (
     GeneratorConfig,
 )
 from hinav.planning.perception import ClearanceField, ObstacleView
+from hinav.planning.search import Search, SearchControl, run_search
 from hinav.planning.window import admissible, dynamic_window, sample_window
 
 
@@ -411,6 +412,23 @@ class DWAPlanner:
             view: The known obstacles (one clearance grid is built for the whole search).
             last_command: ``(2,)`` the command in force (curvature continuity).
         """
+        return run_search(self.path_search(pose, velocity, subgoal, view, last_command))
+
+    def path_search(
+        self,
+        pose: FloatArray,
+        velocity: FloatArray,
+        subgoal: FloatArray,
+        view: ObstacleView,
+        last_command: FloatArray,
+        control: SearchControl | None = None,
+    ) -> Search[LocalPathResult]:
+        """:meth:`generate_path` as a resumable search: a generator that yields after each
+        DWA evaluation and returns the :class:`LocalPathResult`, so a caller can spread
+        one generation over several control cycles (see :class:`~hinav.planning.search.
+        BudgetedSearch`). Run to its end it returns exactly what :meth:`generate_path` does;
+        once ``control`` says it expired it returns the path driven so far (``timeout``).
+        """
         gen = self.config.generator
         goal = np.asarray(subgoal, dtype=float)[:2]
         start = np.asarray(pose, dtype=float)
@@ -449,6 +467,9 @@ class DWAPlanner:
         status = LocalPathStatus.TIMEOUT
         it = 0
         while it < max_iter:
+            yield  # a unit of work (one evaluation) follows
+            if control is not None and control.expired:
+                break  # answer with the path so far
             it += 1
             res = self.evaluate(
                 state,

@@ -18,6 +18,11 @@ Each control cycle the layer
    the local path) and the way ahead is clear by a wider margin (hysteresis) and it has
    spent ``min_avoid_time`` in avoidance, so it does not chatter between modes.
 
+A replan is a resumable search (:mod:`hinav.planning.replan`, :mod:`hinav.planning.search`):
+with ``search_budget`` it runs at most that many DWA evaluations per cycle and goes on in
+the next cycles while the reference stays as it is, and after ``search_cycles`` it answers
+with its best so far; without, it runs whole in one cycle (the paper's reading).
+
 The states refining the two modes and the pure function that moves between them are in
 :mod:`hinav.planning.states`; this module gathers each cycle's facts, runs the action the
 state asks for (a replan, or the recoveries) and applies the transition. The recoveries —
@@ -42,6 +47,7 @@ otherwise it asks the tracker to stop (reference speed 0) and tries again after
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from typing import Any
 
@@ -51,10 +57,10 @@ from hinav._types import FloatArray
 from hinav.core.geometry import wrap_angle
 from hinav.core.observation import Observation
 from hinav.core.path import Path, ProjectionTracker
-from hinav.interfaces.planning import LocalPathStatus, ReferenceKind
+from hinav.interfaces.planning import ReferenceKind
 from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 from hinav.planning.config import PlannerConfig
-from hinav.planning.dwa import DWAPlanner, LocalPathResult
+from hinav.planning.dwa import DWAPlanner
 from hinav.planning.perception import ObstacleView
 from hinav.planning.recoveries import (
     BackOff,
@@ -63,12 +69,14 @@ from hinav.planning.recoveries import (
     Situation,
     Unstick,
 )
+from hinav.planning.replan import replan
 from hinav.planning.risk import (
     Risk,
     clearance_profile,
     path_clearance,
     risk_from_profile,
 )
+from hinav.planning.search import BudgetedSearch, SearchControl
 from hinav.planning.states import (
     Action,
     Attempt,
@@ -82,7 +90,7 @@ from hinav.planning.states import (
     request,
     transition,
 )
-from hinav.planning.subgoal import SubgoalQuery, make_selector
+from hinav.planning.subgoal import make_selector
 from hinav.planning.tracking import MovingObstacleTracker
 
 
@@ -127,6 +135,7 @@ class HierarchicalPlanner:
         self.recoveries: tuple[Recovery, ...] = (self.approach, self.unstick)
         """Tried in this order in nominal mode while the way ahead is clear."""
         self.memory = EpisodeMemory()
+        self._clock = 0.0
         self.reset(context.global_path)
 
     # ------------------------------------------------------------------ state
@@ -174,6 +183,7 @@ class HierarchicalPlanner:
     # ------------------------------------------------------------------ main
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
         cfg, mem = self.config, self.memory
+        self._clock = time.perf_counter()  # the cycle's start, for a wall-clock search budget
         mem.cycle += 1  # the clearance profile of the path ahead is computed once a cycle
         view = ObstacleView.from_scan(obs.scan, self.context.prior)
         moving = 0
@@ -210,28 +220,34 @@ class HierarchicalPlanner:
         situation, facts = self._facts(Situation(obs=obs, view=view, on_global=gp), risk)
         req = request(before, facts)
         attempt: Attempt | None = None
+        work = 0
         if req.action is Action.REPLAN:
             assert req.trigger is not None
-            attempt = self._replan(situation, self._blocking(situation, risk), req.trigger, tr)
-        elif req.action is Action.RECOVER:
-            attempt = self._recover(situation, tr)
+            attempt, work = self._search(situation, risk, req.trigger, tr)
+        else:
+            self._drop_search()
+            if req.action is Action.RECOVER:
+                attempt = self._recover(situation, tr)
+        info["dwa_evaluations"] = work
         outcome = None if attempt is None else attempt.outcome
         step = transition(before, replace(facts, outcome=outcome))
         self._enter(step, attempt, situation)
 
         state = mem.state
+        # a replan going on is planned from where the robot was: wait for it, slowing down
+        waiting = mem.search is not None and cfg.search_wait
         if state.follows_local:
             assert mem.local is not None
             ref = Reference(
                 path=mem.local,
                 kind=ReferenceKind.LOCAL,
                 version=mem.version,
-                speed=self.speed,
+                speed=0.0 if waiting else self.speed,
                 goal=self.context.goal_xy,
                 stop_at_end=not mem.local_reached,
                 command_hint=mem.command_hint,
             )
-        elif state.stops:
+        elif state.stops or waiting:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
@@ -329,6 +345,51 @@ class HierarchicalPlanner:
             return risk
         return self._risk(sit.on_global.s, sit.view, self.margin + self.config.exit_margin)
 
+    def _search(
+        self, sit: Situation, risk: Risk, reason: Trigger, tr: dict[str, Any] | None
+    ) -> tuple[Attempt, int]:
+        """Start or continue the replan, within this cycle's budget; a replan not finished
+        yet is a pending attempt (the reference stays as it is) and goes on next cycle.
+        Returns the attempt and the DWA evaluations run this cycle."""
+        cfg, mem = self.config, self.memory
+        if mem.search is None:
+            mem.search_trace = {} if tr is not None else None
+            blocking = self._blocking(sit, risk)
+            control = SearchControl()
+            mem.search = BudgetedSearch(
+                replan(self, sit, blocking, reason, mem.search_trace, control),
+                control,
+                cfg.search_cycles,
+            )
+        search = mem.search
+        before = search.work
+        deadline = None
+        if cfg.search_deadline is not None:
+            deadline = self._clock + cfg.search_deadline
+        done = search.advance(cfg.search_budget, deadline)
+        work = search.work - before
+        if not done:
+            if tr is not None:
+                tr["replan"] = {
+                    "reason": str(reason), "status": "pending", "evaluations": search.work,
+                    "cycles": search.cycles,
+                }  # fmt: skip
+            return Attempt(Outcome.PENDING), work
+        mem.search = None
+        if tr is not None and mem.search_trace is not None:
+            tr.update(mem.search_trace)
+            if "replan" in tr:
+                tr["replan"]["evaluations"] = search.work
+                tr["replan"]["cycles"] = search.cycles
+        assert search.result is not None
+        return search.result, work
+
+    def _drop_search(self) -> None:
+        """Cancel a pending replan whose reason went away."""
+        if self.memory.search is not None:
+            self.memory.search.cancel()
+            self.memory.search = None
+
     def _recover(self, sit: Situation, tr: dict[str, Any] | None) -> Attempt:
         """The first nominal recovery that applies and starts, else nothing."""
         for recovery in self.recoveries:
@@ -339,148 +400,6 @@ class HierarchicalPlanner:
                         tr[recovery.name] = attempt.path.points.tolist()
                     return attempt
         return Attempt(Outcome.NONE)
-
-    def _via_path(
-        self, obs: Observation, view: ObstacleView, s_block: tuple[float, float], choice: Any
-    ) -> tuple[LocalPathResult, int] | None:
-        """A local path to the best sub-goal through a via point beside the blocked stretch."""
-        path = self.global_path
-        s_mid = 0.5 * (float(s_block[0]) + float(s_block[1]))
-        centre = path.point_at(s_mid)
-        heading = float(path.heading_at(s_mid))
-        normal = np.array([-np.sin(heading), np.cos(heading)])
-        offsets = np.arange(0.1, self.config.via_offsets + 1e-9, 0.1)
-        offsets = np.concatenate([offsets, -offsets])
-        cands = centre + offsets[:, None] * normal
-        need = self.radius + self.margin + self.dwa.config.generator.extra_margin + 0.05
-        clear = view.distance(cands)
-        ok = clear >= need
-        if not np.any(ok):
-            return None
-        order = np.argsort(np.abs(offsets[ok]) + 0.01 * (offsets[ok] < 0), kind="stable")
-        points = cands[ok][order]
-        tried = set()
-        for via in points:
-            side = float(np.sign(np.dot(via - centre, normal)))
-            if side in tried:
-                continue
-            tried.add(side)
-            first = self.dwa.generate_path(
-                obs.pose, obs.velocity, via, view, self.memory.last_command
-            )
-            if not first.reached:
-                continue
-            end = first.poses[-1]
-            v_end = first.commands[-1] if len(first.commands) else obs.velocity
-            second = self.dwa.generate_path(end, v_end, choice.points[0], view, v_end)
-            if not second.reached:
-                continue
-            joined = LocalPathResult(
-                status=LocalPathStatus.REACHED,
-                poses=np.vstack([first.poses, second.poses[1:]]),
-                commands=np.vstack([first.commands, second.commands]),
-                iterations=first.iterations + second.iterations,
-                distance_to_goal=second.distance_to_goal,
-                first=first.first,
-            )
-            return joined, 0
-        return None
-
-    def _replan(
-        self, sit: Situation, risk: Risk, reason: Trigger, tr: dict[str, Any] | None
-    ) -> Attempt:
-        """Select a sub-goal and generate a local path to it (a via point, a partial
-        path, or a back-off when none reaches it)."""
-        cfg, mem, obs, view = self.config, self.memory, sit.obs, sit.view
-        s_global = sit.on_global.s
-        s_block = risk.s_blocked if risk.blocked else (s_global, s_global)
-        obstacle = risk.obstacle if risk.blocked else obs.pose[:2]
-        query = SubgoalQuery(
-            path=self.global_path,
-            s_robot=s_global,
-            position=np.asarray(obs.pose[:2]),
-            obstacle=np.asarray(obstacle),
-            s_blocked=(float(s_block[0]), float(s_block[1])),
-            view=view,
-            free_distance=self.dwa.circle_radius + self.margin,
-            offsets=self.offsets,
-            radius=self.radius,
-            margin=self.margin + self.dwa.config.generator.extra_margin,
-            tail=cfg.join_length,
-        )
-        choice = self.selector.select(query)
-        if choice.deferred:
-            if tr is not None:
-                tr["replan"] = {"reason": str(reason), "attempts": 0, **choice.trace()}
-            return Attempt(Outcome.DEFERRED)  # obstacle still far, nothing feasible: come closer
-        best: tuple[LocalPathResult, int] | None = None
-        attempts = 0
-        for i in range(min(len(choice.points), cfg.max_attempts)):
-            attempts += 1
-            res = self.dwa.generate_path(
-                obs.pose, obs.velocity, choice.points[i], view, mem.last_command
-            )
-            if res.reached:
-                best = (res, i)
-                break
-            start_d = float(np.linalg.norm(choice.points[i] - obs.pose[:2]))
-            progress = start_d - res.distance_to_goal
-            driven = float(np.sum(np.linalg.norm(np.diff(res.poses[:, :2], axis=0), axis=1)))
-            direct = progress > 0.3 and driven <= cfg.partial_detour * progress + 0.5
-            if (
-                cfg.accept_partial
-                and direct
-                and (best is None or res.distance_to_goal < best[0].distance_to_goal)
-            ):
-                best = (res, i)
-        if (best is None or not best[0].reached) and self.via_points and len(choice.points):
-            via = self._via_path(obs, view, s_block, choice)
-            if via is not None:
-                best = via
-                attempts += 1
-        if tr is not None:
-            tr["replan"] = {"reason": str(reason), "attempts": attempts, **choice.trace()}
-        mem.replans += 1
-        mem.plan_time = obs.time
-        if best is None:
-            stuck = replace(sit, subgoal=choice.best)
-            backoff = self.backoff.start(self, stuck) if self.backoff.applies(self, stuck) else None
-            if backoff is not None:
-                if tr is not None:
-                    tr["replan"]["status"] = str(Outcome.BACKOFF)
-                    assert backoff.path is not None
-                    tr["local_path"] = backoff.path.points.tolist()
-                return backoff
-            if tr is not None:
-                tr["replan"]["status"] = str(Outcome.FAILED)
-            return Attempt(Outcome.FAILED, subgoal=choice.best)
-        res, i = best
-        points = res.poses[:, :2]
-        points = np.vstack([obs.pose[None, :2], points[1:]]) if len(points) > 1 else points
-        reached = res.reached
-        if reached and cfg.join_length > 0:
-            s_sub = float(choice.s[i])
-            if s_sub < self.global_path.length - 1e-6:
-                tail = self.global_path.slice(s_sub, s_sub + cfg.join_length, spacing=0.05)
-                points = np.vstack([points, tail.points[1:]])
-        try:
-            local = Path(points)
-        except ValueError:  # a path of one point: the robot is at the sub-goal
-            local = Path(np.vstack([points[:1], self.global_path.point_at(s_global + 0.1)[None]]))
-        hint = res.commands[0].copy() if len(res.commands) else None
-        if tr is not None:
-            tr["replan"]["status"] = str(res.status)
-            tr["replan"]["chosen"] = i
-            tr["local_path"] = local.points.tolist()
-            if res.first is not None:
-                tr["dwa"] = res.first.trace()
-        return Attempt(
-            Outcome.LOCAL_PATH,
-            path=local,
-            reached=reached,
-            subgoal=np.asarray(choice.points[i]),
-            hint=hint,
-        )
 
     def _enter(self, step: Transition, attempt: Attempt | None, sit: Situation) -> None:
         """Apply the transition: follow the attempt's path, record a failure, or leave

@@ -22,6 +22,8 @@ HOLD                             STOPPED (``replan_failed``), unchanged (``defer
               blocked            HOLD (``hold``): stop on the global path
               clear              APPROACH (``approach``), BACKOFF (``unstick``), else
                                  NOMINAL (``clear``, or ``unblocked`` from HOLD)
+any           replan pending     unchanged (``planning``): the replan used up the cycle's
+                                 budget (``search_budget``) and goes on next cycle
 STOPPED       exit margin clear  NOMINAL (``cleared``)
               retry due          replan (trigger ``retry``), a deferral returns NOMINAL
 APPROACH      verdict            NOMINAL (``approach_done`` / ``approach_abandoned``)
@@ -35,7 +37,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -108,6 +110,7 @@ class Outcome(StrEnum):
     BACKOFF = "backoff"  # a replan found none and a back-off path was started
     FAILED = "failed"  # a replan found no path
     DEFERRED = "deferred"  # the sub-goal selection deferred: no sub-goal yet
+    PENDING = "pending"  # the replan used up this cycle's budget: it goes on next cycle
     APPROACH = "approach"  # the goal approach started
     UNSTICK = "unstick"  # the nominal back-off started
     NONE = "none"  # no recovery applied
@@ -132,6 +135,7 @@ class TransitionName(StrEnum):
     REPLAN_FAILED = "replan_failed"  # a replan found no path: stop
     DEFERRED = "deferred"  # no sub-goal yet: keep the reference
     DEFERRED_REJOIN = "deferred_rejoin"  # no sub-goal and the local path used up: nominal
+    PLANNING = "planning"  # the replan goes on next cycle: keep the reference
     APPROACH = "approach"  # the goal approach started
     UNSTICK = "unstick"  # the nominal back-off started
     CLEARED = "cleared"  # stopped, exit margin clear: nominal
@@ -225,8 +229,11 @@ def transition(state: PlannerState, facts: CycleFacts) -> Transition:
             if state.mode is Mode.AVOIDANCE and req.trigger in _USED_UP:
                 return Transition(S.NOMINAL, T.DEFERRED_REJOIN)
             return Transition(state, T.DEFERRED)
+        if outcome is Outcome.PENDING:
+            return Transition(state, T.PLANNING)
         raise ValueError(
-            f"a replan ends in a local path, a back-off, a failure or a deferral, not {outcome}"
+            "a replan ends in a local path, a back-off, a failure or a deferral, or is "
+            f"pending, not {outcome}"
         )
     if req.action is Action.RECOVER:
         if outcome is Outcome.APPROACH:
@@ -295,6 +302,9 @@ class EpisodeMemory:
         cycle: Cycles planned.
         profile: The clearance profile of the global path ahead, this cycle's.
         profile_key: ``(s, cycle)`` ``profile`` was computed for.
+        search: The pending replan (a :class:`~hinav.planning.search.BudgetedSearch`
+            of an :class:`Attempt`), or ``None``.
+        search_trace: The pending replan's decision trace, or ``None``.
     """
 
     state: PlannerState = PlannerState.NOMINAL
@@ -318,3 +328,5 @@ class EpisodeMemory:
     cycle: int = 0
     profile: ClearanceProfile | None = None
     profile_key: tuple[float, int] | None = None
+    search: Any = None
+    search_trace: dict[str, Any] | None = None

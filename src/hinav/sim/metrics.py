@@ -20,14 +20,20 @@ METRIC_KEYS = (
     "iae_y_global", "mean_error_x", "mean_error_y", "mean_error_x_global",
     "mean_error_y_global", "max_lateral_error_global", "min_clearance_m",
     "time_near_obstacles_pct", "control_ms_mean", "control_ms_p95", "control_ms_p99",
-    "control_ms_max", "control_ms_overruns", "path_smoothness", "velocity_smoothness",
-    "avoidance_time_s", "mode_switches",
+    "control_ms_max", "control_ms_overruns", "deadline_overruns", "path_smoothness",
+    "velocity_smoothness", "avoidance_time_s", "mode_switches",
     "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
     "safety_turns",
 )  # fmt: skip
 
 SAFETY_ACTIONS = ("none", "slow", "stop", "evade", "turn")
 """Values of the log's ``safety`` column (:class:`~hinav.nav.safety.SafetyAction`)."""
+
+
+def wall_clock(key: str) -> bool:
+    """Whether metric ``key`` is a wall-clock measurement (not deterministic: kept out of
+    the golden logs and of a results store's metrics, which go to its timings)."""
+    return "_ms" in key or key.startswith("deadline_overruns")
 
 
 def _finite(x: float) -> float | None:
@@ -53,6 +59,9 @@ def episode_metrics(
         safety_distance: MRPB's ``d_safe`` [m] for ``time_near_obstacles_pct``.
         control_period: The control period T [s]; ``control_ms_overruns`` counts the cycles
             whose wall-clock time exceeded it (``None`` without a period).
+            ``deadline_overruns`` counts the cycles in which the cycle or a stage ran over
+            its :class:`~hinav.nav.deadlines.CycleBudget` (``deadline_overruns_<stage>``
+            per stage), from the log's timing columns.
 
     Returns:
         A JSON-ready dict with at least the keys of :data:`METRIC_KEYS`; values that do
@@ -97,6 +106,12 @@ def episode_metrics(
     else:
         out["control_ms_mean"] = out["control_ms_p95"] = out["control_ms_max"] = None
         out["control_ms_p99"] = out["control_ms_overruns"] = None
+    over = log.timing.get("deadline_overrun")
+    out["deadline_overruns"] = int(np.sum(over > 0)) if over is not None and len(over) else None
+    for stage in ("plan", "track", "safety"):
+        col = log.timing.get(f"{stage}_overrun")
+        key = f"deadline_overruns_{stage}"
+        out[key] = int(np.sum(col > 0)) if col is not None and len(col) else None
 
     pos = np.column_stack([log["x"], log["y"]])
     if len(pos) >= 3:
