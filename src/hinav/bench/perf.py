@@ -14,6 +14,8 @@ noisy: the figures are medians over many repetitions and the ratios are what to 
   the same generator driven by the reference cycle).
 * ``global_plan_1000``: A* on a 1000 x 1000 costmap (planning + smoothing).
 * ``mpc_*``: the MPC backends (see :mod:`hinav.bench.perf_mpc`).
+* ``mpc_tracker_step_np20`` and ``closed_loop_aisle``: the tracker's cycle beside its
+  solve, and a whole episode's real-time factor in CPU time (see :mod:`hinav.bench.perf_loop`).
 """
 
 from __future__ import annotations
@@ -348,8 +350,8 @@ def global_planner_records(repeats: int = 5, size: int = 1000) -> list[PerfRecor
 
 
 def run_perf(repeats: int = 200, only: set[str] | None = None) -> list[PerfRecord]:
-    """All perf records (``only``: a subset of ``dwa``, ``mpc``, ``global``)."""
-    groups = only or {"dwa", "mpc", "global"}
+    """All perf records (``only``: a subset of ``dwa``, ``mpc``, ``global``, ``loop``)."""
+    groups = only or {"dwa", "mpc", "global", "loop"}
     out: list[PerfRecord] = []
     if "dwa" in groups:
         out += dwa_records(repeats)
@@ -359,6 +361,10 @@ def run_perf(repeats: int = 200, only: set[str] | None = None) -> list[PerfRecor
         from hinav.bench.perf_mpc import mpc_perf_records
 
         out += mpc_perf_records(repeats)
+    if "loop" in groups:
+        from hinav.bench.perf_loop import loop_records
+
+        out += loop_records(repeats)
     return out
 
 

@@ -118,12 +118,16 @@ def list_components() -> None:
     console.print(table)
 
 
+_RATIO_NOTES = ("step_over_solve", "rtf_cpu")  # the loop group's ratios
+_NOTES = ("same_choice", "status", "backend", "np", "success_rate", *_RATIO_NOTES)
+
+
 @app.command()
 def perf(
     repeats: Annotated[int, typer.Option(min=5, help="Repetitions per timing (medians).")] = 200,
     out: Annotated[FsPath | None, typer.Option(help="Write (merge into) DIR/perf.json.")] = None,
     only: Annotated[
-        str | None, typer.Option(help="Comma-separated subset of: dwa, mpc, global.")
+        str | None, typer.Option(help="Comma-separated subset of: dwa, mpc, global, loop.")
     ] = None,
 ) -> None:
     """Time the hot paths (medians) beside reference implementations, as ratios."""
@@ -132,7 +136,7 @@ def perf(
     groups = None
     if only:
         groups = {g.strip() for g in only.split(",") if g.strip()}
-        unknown = groups - {"dwa", "mpc", "global"}
+        unknown = groups - {"dwa", "mpc", "global", "loop"}
         if unknown:
             _fail_input(InputError(f"unknown group(s) {sorted(unknown)}", field="--only"))
     records = run_perf(repeats, groups)
@@ -143,9 +147,9 @@ def perf(
     table.add_column("note", overflow="fold")
     for r in records:
         note = ", ".join(
-            f"{k}={v}"
+            f"{k}={v:.3g}" if k in _RATIO_NOTES and isinstance(v, float) else f"{k}={v}"
             for k, v in r.items()
-            if k in ("same_choice", "status", "backend", "np", "success_rate")
+            if k in _NOTES
         )
         table.add_row(
             r["name"],
