@@ -14,7 +14,7 @@ CONTRACT = {"name", "median_ms", "p99_ms", "reference_median_ms", "ratio"}
 
 def test_tracker_step_record_times_the_step_and_its_solve() -> None:
     r = tracker_step_record(repeats=6, seed=1)
-    assert CONTRACT <= set(r)
+    assert set(r) >= CONTRACT
     assert r["name"] == f"mpc_tracker_step_np{TRACKER_HORIZON}" == "mpc_tracker_step_np20"
     assert r["np"] == 20 and r["repeats"] == 6
     assert 0 < r["solve_median_ms"] < r["median_ms"] <= r["p99_ms"]
@@ -26,7 +26,7 @@ def test_tracker_step_record_times_the_step_and_its_solve() -> None:
 
 def test_closed_loop_record_splits_the_cpu_time() -> None:
     r = closed_loop_record("aisle", max_time=1.0)
-    assert CONTRACT <= set(r)
+    assert set(r) >= CONTRACT
     assert r["name"] == "closed_loop_aisle"
     assert r["repeats"] == 10  # cycles of 0.1 s in 1 s
     assert r["sim_time_s"] == pytest.approx(1.0)
