@@ -6,6 +6,7 @@ radians. Poses are ``(x, y, yaw)``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -27,6 +28,12 @@ def wrap_angle(angle: FloatArray | float) -> FloatArray:
     a = np.asarray(angle, dtype=float)
     wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
     return np.asarray(wrapped, dtype=float)
+
+
+def wrap_angle_scalar(angle: float) -> float:
+    """:func:`wrap_angle` of one angle [rad] in plain floats (the same result bit for bit:
+    Python's float ``%`` is numpy's ``mod``)."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
 
 
 def rotation(yaw: float) -> FloatArray:

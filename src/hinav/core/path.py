@@ -77,6 +77,9 @@ class Path:
         self._seg_len_safe = np.maximum(self._seg_len, 1e-12)
         self._seg_len2 = np.maximum(self._seg_len**2, 1e-24)
         self._s_list: list[float] = self.s.tolist()
+        # coordinates and segment components as contiguous 1-D arrays (curvature queries)
+        self._x, self._y = self.points[:, 0].copy(), self.points[:, 1].copy()
+        self._seg_x, self._seg_y = seg[:, 0].copy(), seg[:, 1].copy()
         self._vertex_heading = self._compute_vertex_heading()
         self._vertex_curvature = self._compute_vertex_curvature()
 
@@ -94,25 +97,32 @@ class Path:
         return self._stencil_curvature(self.s)
 
     def _stencil_curvature(self, s: FloatArray) -> FloatArray:
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        h = min(0.5 * self.curvature_window, self.length / 3.0)
+        s = np.asarray(s, dtype=float)
+        length = self.length
+        h = min(0.5 * self.curvature_window, length / 3.0)
         # the stencil s - h, s, s + h, moved inwards at the ends so it stays on the path
-        centre = np.clip(s, h, self.length - h).reshape(-1)
-        pa = self._points_at_raw(centre - h)
-        pm = self._points_at_raw(centre)
-        pb = self._points_at_raw(centre + h)
-        a = pm - pa
-        b = pb - pm
-        c = pb - pa
-        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        denom = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(c, axis=1)
+        # (0 <= h <= length - h, so clipping to [h, length - h] also clips to [0, length])
+        centre = np.minimum(np.maximum(s.reshape(-1), h), length - h)
+        n = len(centre)
+        x, y = self._coords_at_raw(np.concatenate([centre - h, centre, centre + h]))
+        xa, xm, xb = x[:n], x[n : 2 * n], x[2 * n :]
+        ya, ym, yb = y[:n], y[n : 2 * n], y[2 * n :]
+        ax, ay = xm - xa, ym - ya
+        bx, by = xb - xm, yb - ym
+        cx, cy = xb - xa, yb - ya
+        cross = ax * by - ay * bx
+        # |a| |b| |c| with the sums of squares numpy's norm forms
+        denom = np.sqrt(ax * ax + ay * ay) * np.sqrt(bx * bx + by * by)
+        denom *= np.sqrt(cx * cx + cy * cy)
         k = np.where(denom > 1e-12, 2.0 * cross / np.maximum(denom, 1e-12), 0.0)
         return np.asarray(k.reshape(s.shape))
 
-    def _points_at_raw(self, s: FloatArray) -> FloatArray:
-        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self._seg) - 1)
-        t = (s - self.s[i]) / np.maximum(self._seg_len[i], 1e-12)
-        return np.asarray(self.points[i] + t[:, None] * self._seg[i])
+    def _coords_at_raw(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(x, y)`` [m] at arc lengths ``s`` ``(n,)`` within [0, length] [m]."""
+        i = np.searchsorted(self.s, s, side="right") - 1
+        i = np.minimum(np.maximum(i, 0), len(self._seg) - 1)
+        t = (s - self.s[i]) / self._seg_len_safe[i]
+        return self._x[i] + t * self._seg_x[i], self._y[i] + t * self._seg_y[i]
 
     # ------------------------------------------------------------------ basics
     @property
@@ -148,6 +158,15 @@ class Path:
         i = min(max(bisect_right(self._s_list, s) - 1, 0), len(self._seg) - 1)
         t = (s - self._s_list[i]) / self._seg_len_safe[i]
         return self.points[i] + t * self._seg[i], i
+
+    def point_and_segment(self, s: float) -> tuple[FloatArray, int]:
+        """Position ``(2,)`` [m] at one arc length ``s`` [m] and the index of its segment."""
+        return self._point_scalar(float(s))
+
+    @property
+    def segment_headings(self) -> FloatArray:
+        """``(N - 1,)`` heading of each segment [rad]."""
+        return self._seg_heading
 
     def point_at(self, s: FloatArray | float) -> FloatArray:
         """Positions ``(..., 2)`` [m] at arc lengths ``s`` (clipped to [0, length]) [m]."""

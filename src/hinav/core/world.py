@@ -210,6 +210,35 @@ class MovingObstacle:
         v = self.speed * sign * started
         return np.stack([v * np.cos(heading), v * np.sin(heading)], axis=-1)
 
+    def _state_one(self, t: float) -> tuple[float, float, float, float]:
+        """``(x, y, vx, vy)`` [m, m, m/s, m/s] at one time ``t`` [s]: :meth:`position_at`
+        and :meth:`velocity_at` in plain floats, one arc evaluation (the same values)."""
+        if self._track is None:
+            x, y = float(self.waypoints[0, 0]), float(self.waypoints[0, 1])
+            return x, y, 0.0, 0.0
+        track = self._track
+        length = track.length
+        travelled = self.speed * max(t - self.start_time, 0.0)
+        if self.mode == "once":
+            s, sign = min(travelled, length), (1.0 if travelled < length else 0.0)
+        elif self.mode == "loop":
+            s, sign = travelled % length, 1.0
+        else:
+            phase = travelled % (2.0 * length)
+            forward = phase <= length
+            s, sign = (phase, 1.0) if forward else (2.0 * length - phase, -1.0)
+        point, i = track.point_and_segment(s)
+        if self.speed == 0:
+            return float(point[0]), float(point[1]), 0.0, 0.0
+        heading = track.segment_headings[i]
+        v = self.speed * sign * (1.0 if t >= self.start_time else 0.0)
+        return (
+            float(point[0]),
+            float(point[1]),
+            float(v * np.cos(heading)),
+            float(v * np.sin(heading)),
+        )
+
     def state_at(self, t: float) -> tuple[FloatArray, FloatArray]:
         """``(position (2,) [m], velocity (2,) [m/s])`` at time ``t`` [s]."""
         return self.position_at(t), self.velocity_at(t)
@@ -314,12 +343,11 @@ class World:
         mov_c = [m for m in self.moving if m.radius is not None]
         mov_p = [m for m in self.moving if m.polygon is not None]
         if mov_c:
-            mc = np.array([m.position_at(t) for m in mov_c])
+            states = np.array([m._state_one(float(t)) for m in mov_c]).reshape(-1, 4)
             mr = np.array([m.radius for m in mov_c], dtype=float)
-            mv = np.array([m.velocity_at(t) for m in mov_c])
-            centers = np.vstack([centers, mc])
+            centers = np.vstack([centers, states[:, :2]])
             radii = np.concatenate([radii, mr])
-            vel = np.vstack([vel, mv])
+            vel = np.vstack([vel, states[:, 2:]])
         mask = np.zeros(len(radii), dtype=bool)
         mask[len(self.circles) :] = True
         moving_polys = tuple(m.outline_at(t) for m in mov_p)

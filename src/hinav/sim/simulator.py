@@ -31,7 +31,7 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.collision import clearance, footprint_collides, out_of_bounds
 from hinav.core.drive import drive_response
-from hinav.core.geometry import wrap_angle
+from hinav.core.geometry import wrap_angle, wrap_angle_scalar
 from hinav.core.lidar import Lidar, Scan
 from hinav.core.observation import Observation
 from hinav.core.world import Snapshot
@@ -186,7 +186,7 @@ class Simulator:
         motion = self.velocity if slip == 1.0 else slip * self.velocity
         before = self.pose
         self.pose = self.robot.model.step(self.pose, motion, dt)
-        self.pose[2] = float(wrap_angle(self.pose[2]))
+        self.pose[2] = wrap_angle_scalar(float(self.pose[2]))
         self.time = round(self.time + dt, 9)
         snap = self._snapshot()
         if out_of_bounds(self.robot.footprint, self.pose, self.world.bounds):

@@ -19,6 +19,8 @@ Stations are either spaced at the desired speed, ``s_{i+1} = s_i + v_r(s_i) T``
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,11 +142,39 @@ def speed_stations(
     Returns:
         ``(Np + 1,)`` arc lengths [m], not beyond the end of the grid.
     """
-    out = np.empty(np_ + 1)
-    out[0] = s_start
-    s_end = float(s_grid[-1])
-    for i in range(np_):
-        out[i + 1] = min(out[i] + float(np.interp(out[i], s_grid, v_grid)) * period, s_end)
+    xp, fp = np.asarray(s_grid, dtype=float).tolist(), np.asarray(v_grid, dtype=float).tolist()
+    s_end = xp[-1]
+    out = [float(s_start)]
+    for _ in range(np_):  # each station depends on the last: scalar maths, no numpy calls
+        out.append(min(out[-1] + interp_scalar(out[-1], xp, fp) * period, s_end))
+    return np.array(out)
+
+
+def interp_scalar(x: float, xp: list[float], fp: list[float]) -> float:
+    """``np.interp(x, xp, fp)`` for one finite ``x``, in plain floats (the same result).
+
+    Args:
+        x: Where to interpolate.
+        xp: Strictly increasing abscissae.
+        fp: Values at ``xp``, as many.
+
+    Returns:
+        ``fp[0]`` left of ``xp``, ``fp[-1]`` right of it, else the linear interpolant
+        formed as numpy forms it (so the result is bit for bit numpy's).
+    """
+    if x > xp[-1]:
+        return fp[-1]
+    if x < xp[0]:
+        return fp[0]
+    j = bisect_right(xp, x) - 1
+    if j >= len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    out = slope * (x - xp[j]) + fp[j]
+    if math.isnan(out):  # numpy's fallbacks for an infinite slope
+        out = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(out) and fp[j] == fp[j + 1]:
+            out = fp[j]
     return out
 
 

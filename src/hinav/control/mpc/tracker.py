@@ -85,6 +85,7 @@ from hinav.control.mpc.problem import (
 from hinav.control.mpc.reference import (
     ReferenceTrajectory,
     even_stations,
+    interp_scalar,
     reference_trajectory,
     speed_profile,
     speed_stations,
@@ -441,7 +442,7 @@ class MPCTracker:
             d_on,
             self._d_f,
             float(measured[0]),
-            float(np.interp(s_prev, s_grid, v_grid)),
+            interp_scalar(s_prev, s_grid.tolist(), v_grid.tolist()),
             self.period,
             cfg,
             cfg.np_min,
