@@ -26,6 +26,7 @@ collision even after round-off.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -291,7 +292,36 @@ def footprint_collides(footprint: Footprint, pose: FloatArray, snapshot: Snapsho
     Returns:
         True when the clearance is at most :data:`CONTACT_TOLERANCE`.
     """
-    return bool(_collisions(footprint, _as_poses(pose), snapshot)[0])
+    poses = _as_poses(pose)
+    reach = footprint.circumscribed_radius + CONTACT_TOLERANCE + _BROAD_MARGIN
+    return bool(_collisions(footprint, poses, _near_polygons(snapshot, poses[0], reach))[0])
+
+
+_BROAD_MARGIN = 1e-6  # [m] beyond round-off: a polygon this far cannot be touched
+
+
+def _near_polygons(snapshot: Snapshot, pose: FloatArray, reach: float) -> Snapshot:
+    """``snapshot`` without the polygons whose bounding box is farther than ``reach`` [m]
+    from ``pose`` (x, y) in x or y: they cannot touch a footprint within ``reach`` of it,
+    so whether it touches anything is unchanged."""
+    boxes = snapshot.polygon_boxes
+    if len(boxes) == 0:
+        return snapshot
+    x, y = float(pose[0]), float(pose[1])
+    near = (
+        (boxes[:, 0] - reach <= x)
+        & (boxes[:, 2] + reach >= x)
+        & (boxes[:, 1] - reach <= y)
+        & (boxes[:, 3] + reach >= y)
+    )
+    if near.all():
+        return snapshot
+    kept = tuple(p for p, k in zip(snapshot.polygons, near.tolist(), strict=True) if k)
+    out = replace(snapshot, polygons=kept)
+    keep_edges = near[snapshot.edge_owner]
+    starts, ends = snapshot.edges
+    out.__dict__["edges"] = (starts[keep_edges], ends[keep_edges])
+    return out
 
 
 def clearance(

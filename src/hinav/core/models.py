@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -334,7 +335,7 @@ class Footprint:
     def is_circle(self) -> bool:
         return self.radius is not None
 
-    @property
+    @cached_property
     def circumscribed_radius(self) -> float:
         """Largest distance [m] from the body origin to the outline."""
         if self.radius is not None:

@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from hinav._types import BoolArray, FloatArray
+from hinav._types import BoolArray, FloatArray, IntArray
 from hinav.core.geometry import polygon_edges, signed_area
 from hinav.core.path import Path
 
@@ -287,6 +287,25 @@ class Snapshot:
         a, b = zip(*(polygon_edges(p) for p in self.polygons), strict=True)
         return np.vstack(a), np.vstack(b)
 
+    @cached_property
+    def polygon_boxes(self) -> FloatArray:
+        """``(P, 4)`` bounding box of each polygon, ``(xmin, ymin, xmax, ymax)`` [m]."""
+        return _boxes(self.polygons)
+
+    @cached_property
+    def edge_owner(self) -> IntArray:
+        """``(E,)`` index of the polygon each edge of :attr:`edges` belongs to."""
+        return np.repeat(np.arange(len(self.polygons)), [len(p) for p in self.polygons])
+
+
+def _boxes(polygons: tuple[FloatArray, ...]) -> FloatArray:
+    if not polygons:
+        return np.zeros((0, 4))
+    return np.array([[*p.min(axis=0), *p.max(axis=0)] for p in polygons], dtype=float)
+
+
+_STATIC_CACHES = ("edges", "polygon_boxes", "edge_owner")  # a static world's, shared
+
 
 @dataclass(frozen=True)
 class World:
@@ -326,7 +345,7 @@ class World:
             moving_circle_mask=np.zeros(len(radii), dtype=bool),
             circle_velocities=np.zeros((len(radii), 2)),
         )
-        _ = snap.edges  # computed once: every snapshot reuses the static edges
+        _ = snap.edges, snap.polygon_boxes, snap.edge_owner  # computed once, reused
         return snap
 
     def snapshot(self, t: float) -> Snapshot:
@@ -336,7 +355,8 @@ class World:
             if t == 0.0:
                 return static
             snap = replace(static, time=float(t))
-            snap.__dict__["edges"] = static.edges
+            for name in _STATIC_CACHES:
+                snap.__dict__[name] = static.__dict__[name]
             return snap
         centers, radii = static.circle_centers, static.circle_radii
         vel = static.circle_velocities
@@ -364,8 +384,10 @@ class World:
             a, b = zip(*(polygon_edges(p) for p in moving_polys), strict=True)
             sa, sb = static.edges
             snap.__dict__["edges"] = (np.vstack([sa, *a]), np.vstack([sb, *b]))
+            snap.__dict__["polygon_boxes"] = np.vstack([static.polygon_boxes, _boxes(moving_polys)])
         else:
-            snap.__dict__["edges"] = static.edges
+            for name in _STATIC_CACHES:
+                snap.__dict__[name] = static.__dict__[name]
         return snap
 
     def static_snapshot(self) -> Snapshot:
