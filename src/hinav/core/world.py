@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from hinav._types import BoolArray, FloatArray
+from hinav._types import BoolArray, FloatArray, IntArray
 from hinav.core.geometry import polygon_edges, signed_area
 from hinav.core.path import Path
 
@@ -210,6 +210,35 @@ class MovingObstacle:
         v = self.speed * sign * started
         return np.stack([v * np.cos(heading), v * np.sin(heading)], axis=-1)
 
+    def _state_one(self, t: float) -> tuple[float, float, float, float]:
+        """``(x, y, vx, vy)`` [m, m, m/s, m/s] at one time ``t`` [s]: :meth:`position_at`
+        and :meth:`velocity_at` in plain floats, one arc evaluation (the same values)."""
+        if self._track is None:
+            x, y = float(self.waypoints[0, 0]), float(self.waypoints[0, 1])
+            return x, y, 0.0, 0.0
+        track = self._track
+        length = track.length
+        travelled = self.speed * max(t - self.start_time, 0.0)
+        if self.mode == "once":
+            s, sign = min(travelled, length), (1.0 if travelled < length else 0.0)
+        elif self.mode == "loop":
+            s, sign = travelled % length, 1.0
+        else:
+            phase = travelled % (2.0 * length)
+            forward = phase <= length
+            s, sign = (phase, 1.0) if forward else (2.0 * length - phase, -1.0)
+        point, i = track.point_and_segment(s)
+        if self.speed == 0:
+            return float(point[0]), float(point[1]), 0.0, 0.0
+        heading = track.segment_headings[i]
+        v = self.speed * sign * (1.0 if t >= self.start_time else 0.0)
+        return (
+            float(point[0]),
+            float(point[1]),
+            float(v * np.cos(heading)),
+            float(v * np.sin(heading)),
+        )
+
     def state_at(self, t: float) -> tuple[FloatArray, FloatArray]:
         """``(position (2,) [m], velocity (2,) [m/s])`` at time ``t`` [s]."""
         return self.position_at(t), self.velocity_at(t)
@@ -258,6 +287,25 @@ class Snapshot:
         a, b = zip(*(polygon_edges(p) for p in self.polygons), strict=True)
         return np.vstack(a), np.vstack(b)
 
+    @cached_property
+    def polygon_boxes(self) -> FloatArray:
+        """``(P, 4)`` bounding box of each polygon, ``(xmin, ymin, xmax, ymax)`` [m]."""
+        return _boxes(self.polygons)
+
+    @cached_property
+    def edge_owner(self) -> IntArray:
+        """``(E,)`` index of the polygon each edge of :attr:`edges` belongs to."""
+        return np.repeat(np.arange(len(self.polygons)), [len(p) for p in self.polygons])
+
+
+def _boxes(polygons: tuple[FloatArray, ...]) -> FloatArray:
+    if not polygons:
+        return np.zeros((0, 4))
+    return np.array([[*p.min(axis=0), *p.max(axis=0)] for p in polygons], dtype=float)
+
+
+_STATIC_CACHES = ("edges", "polygon_boxes", "edge_owner")  # a static world's, shared
+
 
 @dataclass(frozen=True)
 class World:
@@ -297,7 +345,7 @@ class World:
             moving_circle_mask=np.zeros(len(radii), dtype=bool),
             circle_velocities=np.zeros((len(radii), 2)),
         )
-        _ = snap.edges  # computed once: every snapshot reuses the static edges
+        _ = snap.edges, snap.polygon_boxes, snap.edge_owner  # computed once, reused
         return snap
 
     def snapshot(self, t: float) -> Snapshot:
@@ -307,19 +355,19 @@ class World:
             if t == 0.0:
                 return static
             snap = replace(static, time=float(t))
-            snap.__dict__["edges"] = static.edges
+            for name in _STATIC_CACHES:
+                snap.__dict__[name] = static.__dict__[name]
             return snap
         centers, radii = static.circle_centers, static.circle_radii
         vel = static.circle_velocities
         mov_c = [m for m in self.moving if m.radius is not None]
         mov_p = [m for m in self.moving if m.polygon is not None]
         if mov_c:
-            mc = np.array([m.position_at(t) for m in mov_c])
+            states = np.array([m._state_one(float(t)) for m in mov_c]).reshape(-1, 4)
             mr = np.array([m.radius for m in mov_c], dtype=float)
-            mv = np.array([m.velocity_at(t) for m in mov_c])
-            centers = np.vstack([centers, mc])
+            centers = np.vstack([centers, states[:, :2]])
             radii = np.concatenate([radii, mr])
-            vel = np.vstack([vel, mv])
+            vel = np.vstack([vel, states[:, 2:]])
         mask = np.zeros(len(radii), dtype=bool)
         mask[len(self.circles) :] = True
         moving_polys = tuple(m.outline_at(t) for m in mov_p)
@@ -336,8 +384,10 @@ class World:
             a, b = zip(*(polygon_edges(p) for p in moving_polys), strict=True)
             sa, sb = static.edges
             snap.__dict__["edges"] = (np.vstack([sa, *a]), np.vstack([sb, *b]))
+            snap.__dict__["polygon_boxes"] = np.vstack([static.polygon_boxes, _boxes(moving_polys)])
         else:
-            snap.__dict__["edges"] = static.edges
+            for name in _STATIC_CACHES:
+                snap.__dict__[name] = static.__dict__[name]
         return snap
 
     def static_snapshot(self) -> Snapshot:
