@@ -28,8 +28,9 @@ from typing import Any
 import numpy as np
 
 from hinav._types import BoolArray, FloatArray
-from hinav.core.models import Robot
+from hinav.core.models import Robot, Unicycle
 from hinav.interfaces.planning import LocalPathStatus
+from hinav.planning import backend
 from hinav.planning.critics import (
     CRITICS,
     Critic,
@@ -46,6 +47,8 @@ from hinav.planning.dwa_config import (
 )
 from hinav.planning.perception import ClearanceField, ObstacleView
 from hinav.planning.window import admissible, dynamic_window, sample_window
+
+_EMPTY = np.empty(0)
 
 
 @dataclass
@@ -179,6 +182,11 @@ class DWAPlanner:
             c.name == "obstacle" for c, _ in self.critics
         )
         self.arc_spacing = 0.05  # [m] between clearance samples along each candidate's arc
+        # the compiled kernels replay the unicycle's closed-form arcs (Bicycle inherits them)
+        self._closed_form = (
+            getattr(type(robot.model), "rollout_constant", None) is Unicycle.rollout_constant
+        )
+        self._offsets = np.ascontiguousarray(self.offsets, dtype=float)
 
     def _sweep(
         self,
@@ -212,6 +220,21 @@ class DWAPlanner:
         floor = self.curvature_config.speed_floor
         curvature = controls[:, 1] / np.where(v < 0, np.minimum(v, -floor), np.maximum(v, floor))
         arc_controls = np.stack([sign * arc_len, sign * arc_len * curvature], axis=1)
+        slow = speed < floor
+        kernels = backend.kernels() if self._closed_form else None
+        args = field.kernel_args() if kernels is not None else None
+        if kernels is not None and args is not None:
+            p0 = np.ascontiguousarray(pose, dtype=float)
+            centres = kernels.arc_centres(p0, arc_controls, n, self._offsets, traj, slow)
+            prior = field.view.prior
+            prior_d = prior.query(centres) if prior is not None and prior.has_obstacles else None
+            limit = float(threshold) + self.circle_radius
+            d = kernels.field_distance(centres, limit, args, _EMPTY if prior_d is None else prior_d)
+            out = kernels.sweep_reduce(
+                d, n, len(self._offsets), arc_len, reach, speed, slow, self.steps, float(step),
+                float(threshold), float(self.circle_radius),
+            )  # fmt: skip
+            return out[0], out[1], out[2]
         arc = self.robot.model.rollout_constant(pose, arc_controls, 1.0 / n, n)
         clear = self.pose_clearance(field, arc[:, 1:], exact_below=threshold)  # (K, n)
         s = arc_len[:, None] * (np.arange(1, n + 1) / n)
@@ -226,7 +249,6 @@ class DWAPlanner:
         t_hit[rows & moving] = s[rows & moving, first_in[rows & moving]] / speed[rows & moving]
         first = np.where(hit.any(axis=1), hit.argmax(axis=1), n)
         arc_free = np.where(first < n, s[np.arange(len(v)), np.minimum(first, n - 1)], arc_len)
-        slow = speed < floor
         if np.any(slow):
             c_slow = self.pose_clearance(field, traj[slow, 1:], exact_below=threshold)
             clearance[slow] = c_slow.min(axis=1)
@@ -236,6 +258,18 @@ class DWAPlanner:
         if not np.isfinite(clearance).all():  # a standing candidate has no samples within
             clearance = np.where(np.isfinite(clearance), clearance, clear[:, 0])
         return clearance, t_hit, np.asarray(arc_free)
+
+    def _rollout(self, pose: FloatArray, controls: FloatArray, step: float) -> FloatArray:
+        """The candidates' rollouts ``(K, T + 1, 3)`` (compiled for the unicycle's arcs)."""
+        kernels = backend.kernels() if self._closed_form and self.steps > 1 else None
+        if kernels is None:
+            return self.robot.model.rollout_constant(pose, controls, step, self.steps)
+        p = np.asarray(pose, dtype=float)
+        u = np.ascontiguousarray(controls, dtype=float)
+        out: FloatArray = kernels.rollout_unicycle(
+            float(p[0]), float(p[1]), float(p[2]), u, float(step), self.steps
+        )
+        return out
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -324,7 +358,7 @@ class DWAPlanner:
         reason[~steer_ok] = 1
 
         step = cfg.rollout_step if predict_time is None else predict_time / self.steps
-        traj = self.robot.model.rollout_constant(pose, controls, step, self.steps)
+        traj = self._rollout(pose, controls, step)
         now = float(self.pose_clearance(field, np.asarray(pose)[None], None)[0])
         keep = self.margin if margin is None else margin
         threshold = keep if now >= keep else max(now - 1e-3, 0.0)
@@ -353,17 +387,18 @@ class DWAPlanner:
         )
         total = np.zeros(k)
         breakdown: list[CriticBreakdown] = []
+        any_valid = bool(np.any(valid))
         for critic, weight in self.critics:
             raw = np.maximum(np.asarray(critic.score(data), dtype=float), cfg.params.min_score)
             norm = np.zeros(k)
-            denom = float(np.sum(raw[valid])) if np.any(valid) else 0.0
+            denom = float(np.sum(raw[valid])) if any_valid else 0.0
             if denom > 0:
                 norm = raw / denom
             weighted = weight * norm
             total += weighted
             breakdown.append(CriticBreakdown(critic.name, weight, raw, norm, weighted))
         score = np.where(valid, total, -np.inf)
-        if np.any(valid):
+        if any_valid:
             index = int(np.argmax(score))
             command = controls[index].copy()
             ok = True

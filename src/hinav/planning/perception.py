@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -28,6 +29,7 @@ from scipy.spatial import cKDTree
 from hinav._types import FloatArray
 from hinav.core.distance import DistanceField
 from hinav.core.lidar import Scan
+from hinav.planning import backend
 
 
 @dataclass(frozen=True)
@@ -137,7 +139,8 @@ class ClearanceField:
         self.size = n
         self.origin = np.asarray(center, dtype=float) - 0.5 * n * resolution
         pts = view.points
-        self._nearest_index: np.ndarray | None = None
+        self._grid = False
+        self._kernel_args: tuple[Any, ...] | None = None
         if len(pts) and 2.0 * half_size / resolution <= MAX_FIELD_CELLS:
             ij = np.floor((pts - self.origin) / resolution).astype(np.int64)
             inside = np.all((ij >= 0) & (ij < n), axis=1)
@@ -147,12 +150,28 @@ class ClearanceField:
                 owner = np.full((n, n), -1, dtype=np.int64)
                 owner[cells[:, 1], cells[:, 0]] = point_ids
                 free = owner < 0
-                _, (ri, ci) = distance_transform_edt(free, return_indices=True)
-                self._nearest_index = owner[ri, ci]
-                near = pts[self._nearest_index.ravel()]
-                self._near_x = np.ascontiguousarray(near[:, 0])
-                self._near_y = np.ascontiguousarray(near[:, 1])
-        self._has_outside = len(pts) > 0 and (self._nearest_index is None or not np.all(inside))
+                ri, ci = distance_transform_edt(free, return_distances=False, return_indices=True)
+                kernels = backend.kernels()
+                if kernels is not None:
+                    built = kernels.build_field(owner, ri, ci, pts, ij, inside)
+                    self._near_x, self._near_y = built[0], built[1]
+                    self._kernel_args = (
+                        *(float(self.origin[0]), float(self.origin[1]), 1.0 / resolution),
+                        *(self.resolution, n, built[0], built[1], not bool(np.all(inside))),
+                        *(self.error_bound, *built[2:]),
+                    )
+                else:
+                    near = pts[owner[ri, ci].ravel()]
+                    self._near_x = np.ascontiguousarray(near[:, 0])
+                    self._near_y = np.ascontiguousarray(near[:, 1])
+                self._grid = True
+        self._has_outside = len(pts) > 0 and (not self._grid or not np.all(inside))
+
+    def kernel_args(self) -> tuple[Any, ...] | None:
+        """The field as the compiled kernels read it (see :mod:`hinav.planning.kernels`),
+        or ``None`` when there is no local grid (every query goes to the KD-tree) or the
+        field was built with the kernels switched off."""
+        return self._kernel_args
 
     @property
     def error_bound(self) -> float:
@@ -174,8 +193,18 @@ class ClearanceField:
         q = np.asarray(positions, dtype=float)
         shape = q.shape[:-1]
         flat = q.reshape(-1, 2)
+        kernels = backend.kernels()
+        args = self._kernel_args if kernels is not None else None
+        # the KD-tree is faster for many all-exact queries (the answers are the same)
+        if kernels is not None and args is not None and (exact_below is not None or len(flat) < 64):
+            prior = self.view.prior
+            has_prior = prior is not None and prior.has_obstacles
+            prior_d = prior.query(flat) if prior is not None and has_prior else np.empty(0)
+            limit = np.inf if exact_below is None else float(exact_below)
+            q = np.ascontiguousarray(flat, dtype=float)
+            return np.asarray(kernels.field_distance(q, limit, args, prior_d).reshape(shape))
         tree = self.view.tree
-        if self._nearest_index is None or exact_below is None:
+        if not self._grid or exact_below is None:
             d = tree.query(flat)[0] if tree is not None else np.full(len(flat), np.inf)
         else:
             n = self.size

@@ -89,8 +89,10 @@ def sample_window(window: Window, v_samples: int, w_samples: int) -> FloatArray:
     )
     if window.w_lo < 0.0 < window.w_hi and not np.any(np.abs(w) < 1e-12):
         w = np.sort(np.append(w, 0.0))
-    vv, ww = np.meshgrid(v, w, indexing="ij")
-    return np.stack([vv.ravel(), ww.ravel()], axis=1)
+    grid = np.empty((len(v), len(w), 2))
+    grid[:, :, 0] = v[:, None]
+    grid[:, :, 1] = w[None, :]
+    return grid.reshape(-1, 2)
 
 
 def admissible(controls: FloatArray, free_distance: FloatArray, limits: RobotLimits) -> BoolArray:
