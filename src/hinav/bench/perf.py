@@ -12,6 +12,8 @@ noisy: the figures are medians over many repetitions and the ratios are what to 
   ``(v, omega)``; the record says whether they did.
 * ``local_path``: one local-path generation to a sub-goal 2 m away (and its reference,
   the same generator driven by the reference cycle).
+* ``dwa_cycle_pythonrobotics``: one cycle of the PythonRobotics DWA demo's configuration
+  and cost, batch-first against a per-sample reference (see :mod:`hinav.bench.perf_dwa`).
 * ``global_plan_1000``: A* on a 1000 x 1000 costmap (planning + smoothing).
 * ``mpc_*``: the MPC backends (see :mod:`hinav.bench.perf_mpc`).
 """
@@ -322,6 +324,9 @@ def dwa_records(repeats: int = 200, seed: int = 0) -> list[PerfRecord]:
     ref_gen = time_call(lambda: reference_local_path(planner, pose, vel, goal, view), 2, 0)
     status = planner.generate_path(pose, vel, goal, view, vel).status
     records.append(record("local_path_2m", gen, ref_gen, status=status))
+    from hinav.bench.perf_dwa import demo_records
+
+    records += demo_records(repeats)
     return records
 
 
