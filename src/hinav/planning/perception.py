@@ -12,8 +12,13 @@ cells holding points). A query looks up its cell, takes that cell's nearest scan
 returns the *exact* Euclidean distance to that point. The point found is the nearest one to
 the cell's centre, so the distance can exceed the true nearest-point distance only when two
 points are almost equally near; the error is below one cell diagonal (0.07 m at the default
-0.05 m cells) and in practice millimetres. Queries outside the local grid fall back to the
-KD-tree (exact). The prior map's distance field is queried directly (bilinear).
+0.05 m cells) and in practice millimetres. Queries outside the local grid, and those the
+grid puts near the collision threshold (``exact_below``), are answered exactly: by the
+KD-tree in the numpy code, by a search of the cells within the grid answer's radius (the
+grid also buckets its points by cell) in the compiled kernels of
+:mod:`hinav.planning.kernels`; both compute ``sqrt(dx * dx + dy * dy)`` to the nearest
+point, so they agree to the last bit. The prior map's distance field is queried directly
+(bilinear).
 """
 
 from __future__ import annotations
@@ -196,7 +201,8 @@ class ClearanceField:
         kernels = backend.kernels()
         args = self._kernel_args if kernels is not None else None
         # the KD-tree is faster for many all-exact queries (the answers are the same)
-        if kernels is not None and args is not None and (exact_below is not None or len(flat) < 64):
+        few = len(flat) < 64
+        if kernels is not None and args is not None and (exact_below is not None or few):
             prior = self.view.prior
             has_prior = prior is not None and prior.has_obstacles
             prior_d = prior.query(flat) if prior is not None and has_prior else np.empty(0)

@@ -1,0 +1,154 @@
+"""The compiled DWA kernels against the numpy code they replace (the reference).
+
+Random scenes: scan points inside and outside the local grid, queries inside, outside and
+on the grid's edges, with and without a prior map, empty scans, one- and many-circle
+footprints. Fields are built both ways too (construction has its own kernel).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hinav.core.distance import DistanceField
+from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
+from hinav.planning import backend
+from hinav.planning.dwa import DWAConfig, DWAPlanner
+from hinav.planning.perception import ClearanceField, ObstacleView
+
+pytest.importorskip("numba")
+
+TOL = 1e-9
+
+
+def _scene(rng: np.random.Generator, with_prior: bool, points: int | None = None) -> ObstacleView:
+    count = int(rng.integers(0, 250)) if points is None else points
+    pts = rng.uniform(-4.0, 4.0, (count, 2))
+    prior = None
+    if with_prior:
+        prior = DistanceField.from_mask(rng.random((60, 60)) < 0.01, 0.1, (-3.0, -3.0))
+    return ObstacleView(points=pts, prior=prior)
+
+
+def _queries(rng: np.random.Generator, field: ClearanceField) -> np.ndarray:
+    q = rng.uniform(-5.0, 5.0, (1500, 2))
+    lo = field.origin
+    hi = field.origin + field.size * field.resolution
+    q[:40, 0] = lo[0]  # on the low edges (inside)
+    q[40:80, 1] = lo[1]
+    q[80:120, 0] = hi[0]  # on the high edges (outside: cells are [lo, hi))
+    q[120:160, 1] = np.nextafter(hi[1], -np.inf)  # just inside
+    q[160:200, 0] = np.nextafter(lo[0], -np.inf)  # just outside
+    return q
+
+
+def _field(view: ObstacleView, rng: np.random.Generator, compiled: bool) -> ClearanceField:
+    with backend.use_compiled(compiled):
+        return view.field(
+            rng.uniform(-1.0, 1.0, 2), float(rng.uniform(0.5, 3.0)), float(rng.choice([0.05, 0.1]))
+        )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_field_distance_compiled_matches_numpy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for trial in range(8):
+        points = 0 if trial == 0 else None  # an empty scan
+        view = _scene(rng, with_prior=trial % 2 == 1, points=points)
+        for built_compiled in (True, False):
+            field = _field(view, rng, built_compiled)
+            q = _queries(rng, field)
+            for below in (None, 0.0, 0.3, 1.0):
+                with backend.use_compiled(False):
+                    expected = field.distance(q, exact_below=below)
+                with backend.use_compiled(True):
+                    got = field.distance(q, exact_below=below)
+                np.testing.assert_allclose(got, expected, rtol=0.0, atol=TOL)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_every_distance_below_exact_below_is_exact(compiled: bool) -> None:
+    rng = np.random.default_rng(11)
+    for trial in range(10):
+        view = _scene(rng, with_prior=trial % 3 == 0)
+        if len(view.points) == 0:
+            continue
+        with backend.use_compiled(compiled):
+            covering = view.field(np.zeros(2), 4.5, 0.1)  # every scan point inside
+        assert not covering._has_outside
+        for field in (_field(view, rng, compiled), covering):
+            _check_exact_below(view, field, _queries(rng, field), compiled)
+
+
+def _check_exact_below(
+    view: ObstacleView, field: ClearanceField, q: np.ndarray, compiled: bool
+) -> None:
+    exact = view.distance(q)  # cKDTree (and the prior map): exact
+    for below in (0.1, 0.4):
+        with backend.use_compiled(compiled):
+            d = field.distance(q, exact_below=below)
+        low = (d < below) | (exact < below)
+        assert np.any(low)
+        np.testing.assert_array_equal(d[low], exact[low])
+        if not field._has_outside:  # elsewhere: grid answers, within the error bound
+            assert np.all(d >= exact)
+            assert np.all(d <= exact + field.error_bound + 1e-12)
+
+
+def _planner(rng: np.random.Generator, footprint: Footprint) -> DWAPlanner:
+    limits = RobotLimits(max_speed=0.5, min_speed=-0.2, max_yaw_rate=1.0, max_accel=0.5)
+    robot = Robot(model=Unicycle(limits=limits), footprint=footprint)
+    config = DWAConfig(
+        v_samples=int(rng.integers(3, 15)),
+        w_samples=int(rng.integers(3, 15)),
+        predict_time=float(rng.uniform(0.5, 3.0)),
+        critics="standard" if rng.random() < 0.3 else "improved",
+    )
+    return DWAPlanner(config, robot, 0.1)
+
+
+@pytest.mark.parametrize("footprint", [Footprint.circle(0.15), Footprint.rectangle(0.5, 0.3)])
+def test_evaluate_compiled_matches_numpy(footprint: Footprint) -> None:
+    rng = np.random.default_rng(5)
+    for trial in range(25):
+        planner = _planner(rng, footprint)
+        view = _scene(rng, with_prior=trial % 3 == 0)
+        pose = np.array([*rng.uniform(-1.0, 1.0, 2), rng.uniform(-3.0, 3.0)])
+        velocity = np.array([rng.uniform(-0.2, 0.5), rng.uniform(-1.0, 1.0)])
+        target = rng.uniform(-3.0, 3.0, 2)
+        # the grid off-centre every other trial: some arcs leave it
+        with backend.use_compiled(True):
+            field = planner.field_for(view, pose[:2] + (trial % 2) * rng.uniform(-1.5, 1.5, 2))
+        with backend.use_compiled(False):
+            expected = planner.evaluate(pose, velocity, target, field, velocity)
+        with backend.use_compiled(True):
+            got = planner.evaluate(pose, velocity, target, field, velocity)
+        assert got.index == expected.index
+        for name in ("command", "trajectories", "clearance", "free_distance", "score"):
+            np.testing.assert_allclose(
+                getattr(got, name), getattr(expected, name), rtol=0.0, atol=TOL, err_msg=name
+            )
+        np.testing.assert_array_equal(got.reason, expected.reason)
+
+
+def test_rollout_kernel_matches_the_closed_form() -> None:
+    kernels = backend.kernels()
+    assert kernels is not None
+    model = Unicycle(limits=RobotLimits())
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        pose = rng.uniform([-5.0, -5.0, -4.0], [5.0, 5.0, 4.0])
+        controls = np.stack([rng.uniform(-0.5, 1.0, 60), rng.uniform(-2.0, 2.0, 60)], axis=1)
+        controls[:5, 1] = 0.0  # straight lines take the chord form
+        steps, dt = int(rng.integers(1, 60)), float(rng.uniform(0.01, 0.3))
+        got = kernels.rollout_unicycle(*pose, controls, dt, steps)
+        np.testing.assert_allclose(
+            got, model.rollout_constant(pose, controls, dt, steps), rtol=0.0, atol=TOL
+        )
+
+
+def test_switching_off_runs_numpy() -> None:
+    with backend.use_compiled(False):
+        assert backend.kernels() is None
+        assert not backend.compiled_enabled()
+    assert backend.compiled_enabled()
