@@ -152,3 +152,9 @@ def test_switching_off_runs_numpy() -> None:
         assert backend.kernels() is None
         assert not backend.compiled_enabled()
     assert backend.compiled_enabled()
+
+
+def test_warm_up_compiles_when_switched_on() -> None:
+    assert backend.warm_up() is True
+    with backend.use_compiled(False):
+        assert backend.warm_up() is False

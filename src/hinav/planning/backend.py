@@ -6,7 +6,8 @@ Both give the same answers (the tests compare them). The kernels module, and num
 it, is imported on the first call that needs it, not with ``hinav``; the first call on a
 machine also compiles the kernels (then cached on disk).
 
-Set ``HINAV_COMPILED=0`` in the environment, or call :func:`use_compiled` (``False``), to
+:func:`warm_up` compiles them ahead of the first cycle. Set ``HINAV_COMPILED=0`` in the
+environment, or call :func:`use_compiled` (``False``), to
 run the numpy code.
 """
 
@@ -47,6 +48,34 @@ def set_compiled(enabled: bool) -> bool:
     return previous
 
 
+def warm_up() -> bool:
+    """Compile (or load from the disk cache) every kernel now, on a tiny scene.
+
+    The first DWA cycle otherwise pays for it: seconds on a machine's first run, a
+    fraction of a second with the cache. Call it at start-up, before the control loop.
+    Returns whether the kernels are in use.
+    """
+    if kernels() is None:
+        return False
+    import numpy as np
+
+    from hinav.core.models import Footprint, Robot, Unicycle
+    from hinav.planning.dwa import DWAConfig, DWAPlanner
+    from hinav.planning.perception import ObstacleView
+
+    planner = DWAPlanner(
+        DWAConfig(v_samples=3, w_samples=3, predict_time=0.5),
+        Robot(model=Unicycle(), footprint=Footprint.circle(0.1)),
+        0.1,
+    )
+    view = ObstacleView(points=np.array([[0.5, 0.3], [9.0, 9.0]]))
+    pose = np.zeros(3)
+    field = planner.field_for(view, pose[:2])
+    planner.evaluate(pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2))
+    field.distance(np.zeros((1, 2)), exact_below=None)
+    return True
+
+
 @contextmanager
 def use_compiled(enabled: bool) -> Iterator[None]:
     """Run a block with the compiled kernels switched on or off."""
@@ -57,4 +86,4 @@ def use_compiled(enabled: bool) -> Iterator[None]:
         set_compiled(previous)
 
 
-__all__ = ["compiled_enabled", "kernels", "set_compiled", "use_compiled"]
+__all__ = ["compiled_enabled", "kernels", "set_compiled", "use_compiled", "warm_up"]
