@@ -8,7 +8,8 @@ noisy: the figures are medians over many repetitions and the ratios are what to 
 * ``dwa_cycle``: one DWA cycle (clearance grid from a 360-beam scan, 20 x 20 samples x 30
   steps, all critics) against :func:`reference_dwa_cycle`, the same algorithm written the
   way a first implementation would be: a Python loop over the samples and their time
-  steps, scalar maths, one clearance look-up per point. The two must choose the same
+  steps, scalar maths, one clearance look-up per point (through the numpy code: the
+  compiled kernels are switched off for the references). The two must choose the same
   ``(v, omega)``; the record says whether they did.
 * ``local_path``: one local-path generation to a sub-goal 2 m away (and its reference,
   the same generator driven by the reference cycle).
@@ -33,6 +34,7 @@ from hinav._types import FloatArray
 from hinav.core.lidar import Lidar, LidarConfig
 from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.world import CircleObstacle, World
+from hinav.planning.backend import use_compiled
 from hinav.planning.critics.curvature import path_curvature
 from hinav.planning.dwa import DWAConfig, DWAPlanner
 from hinav.planning.perception import ClearanceField, ObstacleView
@@ -304,9 +306,12 @@ def dwa_records(repeats: int = 200, seed: int = 0) -> list[PerfRecord]:
     planner, pose, vel, target, view = dwa_scene(seed)
     fast = time_call(lambda: vectorised_dwa_cycle(planner, pose, vel, target, view), repeats)
     ref_repeats = max(3, repeats // 40)
-    ref = time_call(lambda: reference_dwa_cycle(planner, pose, vel, target, view), ref_repeats, 1)
+    with use_compiled(False):  # the references stay first implementations: numpy look-ups
+        ref = time_call(
+            lambda: reference_dwa_cycle(planner, pose, vel, target, view), ref_repeats, 1
+        )
+        cmd_ref, _ = reference_dwa_cycle(planner, pose, vel, target, view)
     cmd_fast = vectorised_dwa_cycle(planner, pose, vel, target, view)
-    cmd_ref, _ = reference_dwa_cycle(planner, pose, vel, target, view)
     same = bool(np.allclose(cmd_fast, cmd_ref, atol=1e-9))
     records = [
         record(
@@ -321,7 +326,8 @@ def dwa_records(repeats: int = 200, seed: int = 0) -> list[PerfRecord]:
     goal = np.array([2.0, 0.0])
     gen_repeats = max(5, repeats // 10)
     gen = time_call(lambda: planner.generate_path(pose, vel, goal, view, vel), gen_repeats)
-    ref_gen = time_call(lambda: reference_local_path(planner, pose, vel, goal, view), 2, 0)
+    with use_compiled(False):
+        ref_gen = time_call(lambda: reference_local_path(planner, pose, vel, goal, view), 2, 0)
     status = planner.generate_path(pose, vel, goal, view, vel).status
     records.append(record("local_path_2m", gen, ref_gen, status=status))
     from hinav.bench.perf_dwa import demo_records
