@@ -1,0 +1,89 @@
+"""Which implementation runs the DWA's inner loops: compiled kernels or numpy.
+
+The compiled kernels (:mod:`hinav.planning.kernels`, numba) are the default when numba
+is installed; the numpy code beside each call site is the reference and the fallback.
+Both give the same answers (the tests compare them). The kernels module, and numba with
+it, is imported on the first call that needs it, not with ``hinav``; the first call on a
+machine also compiles the kernels (then cached on disk).
+
+:func:`warm_up` compiles them ahead of the first cycle. Set ``HINAV_COMPILED=0`` in the
+environment, or call :func:`use_compiled` (``False``), to
+run the numpy code.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from types import ModuleType
+
+_state: dict[str, bool] = {"enabled": os.environ.get("HINAV_COMPILED", "1") != "0"}
+_loaded: list[ModuleType | None] = []
+
+
+def kernels() -> ModuleType | None:
+    """The compiled kernels module, or ``None`` (switched off, or numba is missing)."""
+    if not _state["enabled"]:
+        return None
+    if not _loaded:
+        module: ModuleType | None
+        try:
+            from hinav.planning import kernels as module
+        except ImportError:  # numba is an ordinary dependency; tolerate an install without
+            module = None
+        _loaded.append(module)
+    return _loaded[0]
+
+
+def compiled_enabled() -> bool:
+    """Whether the compiled kernels are switched on (and importable)."""
+    return kernels() is not None
+
+
+def set_compiled(enabled: bool) -> bool:
+    """Switch the compiled kernels on or off; returns the previous setting."""
+    previous = _state["enabled"]
+    _state["enabled"] = bool(enabled)
+    return previous
+
+
+def warm_up() -> bool:
+    """Compile (or load from the disk cache) every kernel now, on a tiny scene.
+
+    The first DWA cycle otherwise pays for it: seconds on a machine's first run, a
+    fraction of a second with the cache. Call it at start-up, before the control loop.
+    Returns whether the kernels are in use.
+    """
+    if kernels() is None:
+        return False
+    import numpy as np
+
+    from hinav.core.models import Footprint, Robot, Unicycle
+    from hinav.planning.dwa import DWAConfig, DWAPlanner
+    from hinav.planning.perception import ObstacleView
+
+    planner = DWAPlanner(
+        DWAConfig(v_samples=3, w_samples=3, predict_time=0.5),
+        Robot(model=Unicycle(), footprint=Footprint.circle(0.1)),
+        0.1,
+    )
+    view = ObstacleView(points=np.array([[0.5, 0.3], [9.0, 9.0]]))
+    pose = np.zeros(3)
+    field = planner.field_for(view, pose[:2])
+    planner.evaluate(pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2))
+    field.distance(np.zeros((1, 2)), exact_below=None)
+    return True
+
+
+@contextmanager
+def use_compiled(enabled: bool) -> Iterator[None]:
+    """Run a block with the compiled kernels switched on or off."""
+    previous = set_compiled(enabled)
+    try:
+        yield
+    finally:
+        set_compiled(previous)
+
+
+__all__ = ["compiled_enabled", "kernels", "set_compiled", "use_compiled", "warm_up"]
