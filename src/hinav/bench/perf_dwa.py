@@ -276,7 +276,7 @@ def demo_planner(cfg: DemoConfig, v_samples: int, w_samples: int) -> DWAPlanner:
 
 def demo_records(repeats: int = 200) -> list[PerfRecord]:
     """``dwa_cycle_pythonrobotics``: the demo's first cycle, batch-first vs per sample."""
-    from hinav.bench.perf import record, time_call
+    from hinav.bench.perf_common import record, time_call
 
     cfg = DemoConfig()
     pose, vel, goal, obs = DEMO_POSE, DEMO_VELOCITY, DEMO_GOAL, DEMO_OBSTACLES

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from hinav._types import FloatArray
-from hinav.bench.perf import PerfRecord
+from hinav.bench.perf_common import PerfRecord
 from hinav.bench.perf_mpc import perf_path
 from hinav.control.mpc.tracker import AdaptiveMPCConfig, MPCTracker
 from hinav.core.lidar import Scan

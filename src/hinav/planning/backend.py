@@ -48,6 +48,10 @@ def set_compiled(enabled: bool) -> bool:
     return previous
 
 
+_WARM = False
+"""Whether :func:`warm_up` ran in this process."""
+
+
 def warm_up() -> bool:
     """Compile (or load from the disk cache) every kernel now, on a tiny scene.
 
@@ -55,8 +59,12 @@ def warm_up() -> bool:
     fraction of a second with the cache. Call it at start-up, before the control loop.
     Returns whether the kernels are in use.
     """
+    global _WARM
     if kernels() is None:
         return False
+    if _WARM:
+        return True
+    _WARM = True
     import numpy as np
 
     from hinav.core.models import Footprint, Robot, Unicycle

@@ -165,6 +165,7 @@ class DWAPlanner:
     """
 
     def __init__(self, config: DWAConfig, robot: Robot, period: float) -> None:
+        backend.warm_up()  # the compiled kernels, once per process: not in the first cycle
         self.config = config
         self.robot = robot
         self.period = period
