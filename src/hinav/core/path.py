@@ -194,6 +194,19 @@ class Path:
         """
         return self._stencil_curvature(np.asarray(s, dtype=float))
 
+    def kernel_args(self) -> tuple[tuple[FloatArray, ...], FloatArray, float]:
+        """The arrays and constants compiled kernels read (the MPC's, ``hinav.control.mpc``).
+
+        Returns:
+            ``((s, x, y, seg_x, seg_y, seg_len), vertex_heading, h)``: vertex arc lengths
+            ``(N,)`` [m], vertex coordinates ``(N,)`` [m], segment components ``(N - 1,)``
+            [m], segment lengths floored at 1e-12 ``(N - 1,)`` [m], the unwrapped vertex
+            headings ``(N,)`` [rad] and the curvature stencil's half-width ``h`` [m].
+        """
+        segments = (self.s, self._x, self._y, self._seg_x, self._seg_y, self._seg_len_safe)
+        h = min(0.5 * self.curvature_window, self.length / 3.0)
+        return segments, self._vertex_heading, h
+
     @property
     def vertex_curvature(self) -> FloatArray:
         """Signed curvature [1/m] at each vertex ``(N,)``."""

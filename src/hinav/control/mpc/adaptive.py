@@ -66,6 +66,7 @@ from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
 from hinav.config import Config, PosFloat
+from hinav.control.mpc.compiled import kernels
 from hinav.core.path import Path
 
 _ROUND_TOL = 1e-9  # tolerance of the ceil in eqs. 32-33 [steps]
@@ -294,7 +295,13 @@ def adapt(
     d_min, d_max = config.lookahead_min, config.lookahead_max
     s_prev = reference_arclength(s_near, d_on, d_f, d_min, path.length)
     step = max(float(ref_speed), config.speed_floor) * period
-    c = np.asarray(path.curvature_at(np.array([s_prev, min(s_prev + step, path.length)])))
+    s_pair = np.array([s_prev, min(s_prev + step, path.length)])
+    k = kernels()
+    if k is None:
+        c = np.asarray(path.curvature_at(s_pair))
+    else:  # the compiled twin of curvature_at
+        segments, _, h = path.kernel_args()
+        c = k.curvature(*segments, h, s_pair)
     c_ref, c_next = float(c[0]), float(c[1])
     delta_c = curvature_variation(c_ref, c_next, config.kappa2)
     d_new = update_lookahead(d_f, delta_c, config.kappa1, d_min, d_max)

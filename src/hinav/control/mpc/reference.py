@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hinav._types import FloatArray
+from hinav.control.mpc.compiled import kernels
 from hinav.control.reference import curvature_speed_limit, stopping_speed
-from hinav.core.models import Unicycle
+from hinav.core.models import Bicycle, Unicycle
 from hinav.core.path import Path
 
 _GRID_STEP = 0.02  # arc-length resolution of the speed profile [m]
@@ -81,6 +82,22 @@ def desired_speed(
     s = np.asarray(s, dtype=float)
     lim = model.limits
     v_max = float(min(max(cruise, 0.0), lim.max_speed))
+    k = kernels()
+    if k is not None and s.ndim == 1 and len(s) > 0:  # the loop form, the same floats
+        segments, _, h = path.kernel_args()
+        return np.asarray(
+            k.desired_speed(
+                *segments,
+                h,
+                np.ascontiguousarray(s),
+                v_max,
+                float(lim.max_yaw_rate),
+                float(max_lateral_accel),
+                float(lim.braking),
+                bool(stop_at_end),
+                float(min_speed),
+            )
+        )
     kappa = np.asarray(path.curvature_at(s))
     v = np.asarray(curvature_speed_limit(kappa, v_max, lim.max_yaw_rate, max_lateral_accel))
     remaining = path.length - s
@@ -142,6 +159,11 @@ def speed_stations(
     Returns:
         ``(Np + 1,)`` arc lengths [m], not beyond the end of the grid.
     """
+    k = kernels()
+    if k is not None:
+        grid = np.ascontiguousarray(s_grid, dtype=float)
+        speeds = np.ascontiguousarray(v_grid, dtype=float)
+        return np.asarray(k.speed_stations(float(s_start), int(np_), float(period), grid, speeds))
     xp, fp = np.asarray(s_grid, dtype=float).tolist(), np.asarray(v_grid, dtype=float).tolist()
     s_end = xp[-1]
     out = [float(s_start)]
@@ -199,6 +221,9 @@ def reference_trajectory(
         The reference; headings are wrapped to (-pi, pi] (the backends unwrap them).
     """
     st = np.asarray(stations, dtype=float)
+    fast = reference_kernel(path, st, s_grid, v_grid, model, 0.0, 0.0, 0.0)
+    if fast is not None:
+        return fast
     s_state = st[1:]
     s_input = 0.5 * (st[:-1] + st[1:])
     states = np.column_stack([path.point_at(s_state), path.heading_at(s_state)])
@@ -206,4 +231,60 @@ def reference_trajectory(
     omega = v * np.asarray(path.curvature_at(s_input))
     w_max = model.yaw_rate_limit(v)
     inputs = np.column_stack([v, np.clip(omega, -w_max, w_max)])
+    return ReferenceTrajectory(stations=st, states=states, inputs=inputs)
+
+
+def yaw_rate_limit_args(model: Unicycle) -> tuple[float, float, float] | None:
+    """``(max_yaw_rate [rad/s], tan(max_steer) [-], wheelbase [m])`` of the yaw-rate limits
+    the kernels know (a unicycle: wheelbase 0), ``None`` for any other model."""
+    if type(model) is Unicycle:
+        return float(model.limits.max_yaw_rate), 0.0, 0.0
+    if type(model) is Bicycle:
+        steer_tan = float(np.tan(model.max_steer))
+        return float(model.limits.max_yaw_rate), steer_tan, float(model.wheelbase)
+    return None
+
+
+def reference_kernel(
+    path: Path,
+    stations: FloatArray,
+    s_grid: FloatArray,
+    v_grid: FloatArray,
+    model: Unicycle,
+    s_near: float,
+    lateral: float,
+    rejoin_distance: float,
+) -> ReferenceTrajectory | None:
+    """:func:`reference_trajectory` (and, with ``rejoin_distance > 0``, the tracker's
+    ``rejoin`` of it) by the compiled kernel: the same floats; ``None`` when the kernels
+    are off or the model's yaw-rate limit is not one they know.
+
+    Args:
+        path: The path.
+        stations: ``(Np + 1,)`` arc lengths [m].
+        s_grid: ``(G,)`` arc lengths of the speed profile [m].
+        v_grid: ``(G,)`` desired speeds [m/s].
+        model: The robot.
+        s_near: Arc length of the robot's projection [m] (rejoin).
+        lateral: Signed lateral offset of the robot [m] (rejoin).
+        rejoin_distance: Decay length of the offset [m]; 0: states on the path.
+    """
+    k = kernels()
+    limits = yaw_rate_limit_args(model)
+    if k is None or limits is None or stations.ndim != 1 or len(stations) < 2:
+        return None
+    segments, vertex_heading, h = path.kernel_args()
+    st = np.ascontiguousarray(stations, dtype=float)
+    states, inputs = k.reference(
+        *segments,
+        vertex_heading,
+        h,
+        st,
+        np.ascontiguousarray(s_grid, dtype=float),
+        np.ascontiguousarray(v_grid, dtype=float),
+        *limits,
+        float(s_near),
+        float(lateral),
+        float(rejoin_distance),
+    )
     return ReferenceTrajectory(stations=st, states=states, inputs=inputs)

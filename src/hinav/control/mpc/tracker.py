@@ -86,6 +86,7 @@ from hinav.control.mpc.reference import (
     ReferenceTrajectory,
     even_stations,
     interp_scalar,
+    reference_kernel,
     reference_trajectory,
     speed_profile,
     speed_stations,
@@ -380,12 +381,7 @@ class MPCTracker:
         )
         step = self._horizons(path, proj.s, proj.distance, measured, s_grid, v_grid)
         self._d_f = step.d_f
-        traj = rejoin(
-            self._reference(path, step, s_grid, v_grid),
-            step.s_near,
-            proj.lateral,
-            cfg.rejoin_distance,
-        )
+        traj = self._reference(path, step, s_grid, v_grid, proj.lateral)
         info.update(
             np=step.np,
             nc=step.nc,
@@ -451,8 +447,14 @@ class MPCTracker:
         )
 
     def _reference(
-        self, path: Any, step: AdaptiveStep, s_grid: FloatArray, v_grid: FloatArray
+        self,
+        path: Any,
+        step: AdaptiveStep,
+        s_grid: FloatArray,
+        v_grid: FloatArray,
+        lateral: float,
     ) -> ReferenceTrajectory:
+        """The reference at the cycle's stations, moved by :func:`rejoin`."""
         cfg = self.config
         if isinstance(cfg, AdaptiveMPCConfig) and cfg.reference_point == "horizon_end":
             span = max(step.d_f - step.d_on, step.np * cfg.speed_floor * self.period)
@@ -463,7 +465,14 @@ class MPCTracker:
             stations = speed_stations(step.s_near, step.np, self.period, s_grid, v_grid)
         else:  # the standard reference from p_near, or the preview from p_r
             stations = speed_stations(step.s_ref, step.np, self.period, s_grid, v_grid)
-        return reference_trajectory(path, stations, s_grid, v_grid, self.model)
+        distance = cfg.rejoin_distance
+        fast = reference_kernel(
+            path, stations, s_grid, v_grid, self.model, step.s_near, lateral, distance
+        )
+        if fast is not None:  # the compiled twin of the two calls below
+            return fast
+        traj = reference_trajectory(path, stations, s_grid, v_grid, self.model)
+        return rejoin(traj, step.s_near, lateral, distance)
 
     def _shifted_plan(self, nc: int) -> FloatArray | None:
         """The last plan advanced to this cycle, as an ``(Nc, 2)`` warm start."""
