@@ -18,6 +18,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import ModuleType
 
+import numpy as np
+
 _state: dict[str, bool] = {"enabled": os.environ.get("HINAV_COMPILED", "1") != "0"}
 _loaded: list[ModuleType | None] = []
 
@@ -43,6 +45,38 @@ def set_compiled(enabled: bool) -> bool:
     return previous
 
 
+_WARM: list[bool] = []
+"""Whether :func:`warm_up` ran in this process."""
+
+
+def warm_up() -> bool:
+    """Compile (or load from the disk cache) every kernel now, on a tiny path.
+
+    The first solve otherwise pays for it inside its CPU-time deadline (a fraction of a
+    second from the cache, seconds on a machine's first run), and misses it. The tracker
+    calls it when it is built. Returns whether the kernels are in use.
+    """
+    k = kernels()
+    if k is None:
+        return False
+    if _WARM:
+        return True
+    from hinav.core.path import Path  # here: the switch itself needs no path
+
+    path = Path(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]]))
+    segments, vertex_heading, h = path.kernel_args()
+    grid = np.linspace(0.0, 1.0, 5)
+    v = k.desired_speed(*segments, h, grid, 0.3, 1.0, 0.5, 0.5, True, 0.05)
+    k.curvature(*segments, h, np.array([0.1, 0.2]))
+    k.interp(0.5, grid, v)
+    stations = k.speed_stations(0.0, 3, 0.1, grid, v)
+    k.reference(*segments, vertex_heading, h, stations, grid, v, 1.0, 0.0, 0.0, 0.0, 0.1, 1.0)
+    k.unwrap_headings(0.0, np.array([0.1, 0.2]))
+    k.predict(0.0, 0.0, 0.0, np.zeros((2, 2)), 3, 0.1)
+    _WARM.append(True)
+    return True
+
+
 @contextmanager
 def use_compiled(enabled: bool) -> Iterator[None]:
     """Run a block with the compiled kernels switched on or off."""
@@ -53,4 +87,4 @@ def use_compiled(enabled: bool) -> Iterator[None]:
         set_compiled(previous)
 
 
-__all__ = ["kernels", "set_compiled", "use_compiled"]
+__all__ = ["kernels", "set_compiled", "use_compiled", "warm_up"]

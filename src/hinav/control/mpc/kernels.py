@@ -41,7 +41,7 @@ _STOP_TOLERANCE = 0.05  # hinav.control.mpc.reference._STOP_TOLERANCE [m]
 
 
 @_inline
-def _segment(knots: Any, s: float) -> int:  # pragma: no cover - compiled
+def _segment(knots: Any, s: float) -> Any:  # pragma: no cover - compiled
     """``searchsorted(knots, s, side="right") - 1`` clipped to the segments."""
     lo = 0
     hi = knots.shape[0]
@@ -139,7 +139,7 @@ def desired_speed(
 
 
 @_inline
-def _interp(x: float, xp: Any, fp: Any) -> float:  # pragma: no cover - compiled
+def _interp(x: float, xp: Any, fp: Any) -> Any:  # pragma: no cover - compiled
     """``np.interp`` of one finite ``x`` (see :func:`hinav.control.mpc.reference.interp_scalar`)."""
     n = xp.shape[0]
     if x > xp[n - 1]:
@@ -167,7 +167,7 @@ def _interp(x: float, xp: Any, fp: Any) -> float:  # pragma: no cover - compiled
 
 
 @_jit
-def interp(x: float, xp: Any, fp: Any) -> float:  # pragma: no cover - compiled
+def interp(x: float, xp: Any, fp: Any) -> Any:  # pragma: no cover - compiled
     """``np.interp(x, xp, fp)`` for one finite ``x``."""
     return _interp(x, xp, fp)
 
@@ -242,7 +242,9 @@ def reference(
         if wheelbase > 0.0:
             w_max = min(max_yaw_rate, abs(v) * steer_tan / wheelbase)
         inputs[i, 0] = v
-        inputs[i, 1] = min(max(omega, -w_max), w_max)
+        # np.clip's comparisons (they decide the sign of a zero omega at w_max = 0)
+        clipped = omega if omega > -w_max else -w_max
+        inputs[i, 1] = clipped if clipped < w_max else w_max
     return states, inputs
 
 

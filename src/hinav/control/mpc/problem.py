@@ -56,6 +56,7 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.control.mpc.adaptive import control_horizon
+from hinav.control.mpc.compiled import kernels, warm_up
 from hinav.control.mpc.functions import MPCFunctions, build_functions
 from hinav.core.geometry import wrap_angle
 from hinav.core.models import Bicycle, Unicycle
@@ -63,6 +64,7 @@ from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
 from hinav.registry import Registry
 
 _FEASIBILITY_TOL = 1e-4  # largest constraint violation a backend may return [SI units]
+_SCALAR_ROWS = 64  # up to this many inputs, bound checks run in plain floats [-]
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,9 @@ def unwrap_headings(yaw: float, headings: FloatArray) -> FloatArray:
     h = np.asarray(headings, dtype=float).reshape(-1)
     if h.size == 0:
         return h.copy()
+    k = kernels()
+    if k is not None:  # the loop form, the same floats
+        return np.asarray(k.unwrap_headings(float(yaw), np.ascontiguousarray(h)))
     steps = wrap_angle(np.diff(h, prepend=yaw))
     return np.asarray(yaw + np.cumsum(steps))
 
@@ -350,6 +355,8 @@ class MPCProblem:
         if not np.all(np.isfinite(u)):
             return math.inf
         prev = self.feasible_input(prev_input)
+        if len(u) <= _SCALAR_ROWS:
+            return self._violation_scalar(u.tolist(), (float(prev[0]), float(prev[1])))
         du = np.diff(np.vstack([prev, u]), axis=0)
         parts = [
             self.u_lower - u,
@@ -362,9 +369,45 @@ class MPCProblem:
             parts.append((np.abs(u[:, 1]) - k * u[:, 0])[:, None])
         return float(max(0.0, max(float(np.max(p)) for p in parts)))
 
+    def _violation_scalar(self, rows: list[list[float]], prev: tuple[float, float]) -> float:
+        """:meth:`violation` of finite ``rows`` in plain floats (the same value: each term
+        is one subtraction or product, and the maximum does not depend on the order)."""
+        sc = self._scalars
+        v_lo, v_hi, w_max = sc["v_lo"], sc["v_hi"], sc["w_max"]
+        dv_lo, dv_hi, dw = sc["dv_lo"], sc["dv_hi"], sc["dw"]
+        k = self._steer
+        worst = 0.0
+        pv, pw = prev
+        for v, w in rows:
+            dv, dwi = v - pv, w - pw
+            worst = max(
+                worst,
+                v_lo - v,
+                v - v_hi,
+                -w_max - w,
+                w - w_max,
+                dv_lo - dv,
+                dv - dv_hi,
+                -dw - dwi,
+                dwi - dw,
+            )
+            if k is not None:
+                worst = max(worst, abs(w) - k * v)
+            pv, pw = v, w
+        return float(worst)
+
     # ------------------------------------------------------------------ prediction, cost
     def predict(self, state: FloatArray, u: FloatArray, np_: int) -> FloatArray:
         """``(Np + 1, 3)`` poses predicted from ``state`` ``(3,)`` under ``u`` ``(Nc, 2)``."""
+        k = kernels()
+        if k is not None and type(self.model).rollout is Unicycle.rollout:
+            x = np.asarray(state, dtype=float).reshape(3)
+            inputs = np.ascontiguousarray(u, dtype=float).reshape(-1, 2)
+            if len(inputs) > 0:  # the loop form of the rollout, the same floats
+                dt = self.period
+                return np.asarray(
+                    k.predict(float(x[0]), float(x[1]), float(x[2]), inputs, int(np_), float(dt))
+                )
         controls = hold_inputs(u, np_)[None]
         return np.asarray(
             self.model.rollout(np.asarray(state, dtype=float), controls, self.period)[0]
@@ -475,6 +518,7 @@ class BackendBase(ABC):
         self.deadline_ms = deadline_ms
         self.constructions = 0
         self._cpu_t0 = 0.0
+        warm_up()  # the kernels' first load must not count against the first deadline
 
     @property
     def horizons(self) -> tuple[int, ...]:

@@ -74,6 +74,7 @@ from hinav.config import Config, NonNegFloat, PosFloat, PosInt, Str, UnitFloat, 
 from hinav.control.mpc import casadi_backend as _casadi_backend  # noqa: F401  (registers)
 from hinav.control.mpc import osqp_backend as _osqp_backend  # noqa: F401  (registers)
 from hinav.control.mpc.adaptive import AdaptationConfig, AdaptiveStep, adapt
+from hinav.control.mpc.compiled import warm_up
 from hinav.control.mpc.problem import (
     MPC_BACKENDS,
     MPCBackend,
@@ -264,6 +265,7 @@ class MPCTracker:
         factory = MPC_BACKENDS.get(config.backend, field="controller.backend")
         self.backend: MPCBackend = factory(self.problem, config.backend_options, config.deadline_ms)
         self._proj = ProjectionTracker()
+        warm_up()  # the kernels' first load must not fall inside the first solve's deadline
         self._rng = np.random.default_rng(seed)
         self._forced_failures = 0
         self.reset()
