@@ -56,9 +56,10 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.control.mpc.adaptive import control_horizon
+from hinav.control.mpc.bounds import bound_violation
 from hinav.control.mpc.compiled import kernels, warm_up
 from hinav.control.mpc.functions import MPCFunctions, build_functions
-from hinav.core.geometry import wrap_angle
+from hinav.control.mpc.reference import unwrap_headings as unwrap_headings  # re-exported
 from hinav.core.models import Bicycle, Unicycle
 from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
 from hinav.registry import Registry
@@ -123,30 +124,6 @@ def hold_inputs(u: FloatArray, horizon: int) -> FloatArray:
     u = np.asarray(u, dtype=float).reshape(-1, 2)
     index = np.minimum(np.arange(horizon), len(u) - 1)
     return np.asarray(u[index])
-
-
-def unwrap_headings(yaw: float, headings: FloatArray) -> FloatArray:
-    """Unwrap reference headings relative to the current yaw.
-
-    The first heading is moved by a multiple of 2 pi to within pi of ``yaw``; each next
-    one to within pi of its predecessor. Then ``yaw - headings[0]`` is the heading error
-    wrapped to (-pi, pi], and the reference stays continuous along the horizon.
-
-    Args:
-        yaw: Current yaw [rad] (any value, wrapped or not).
-        headings: ``(N,)`` reference headings [rad].
-
-    Returns:
-        ``(N,)`` unwrapped headings [rad].
-    """
-    h = np.asarray(headings, dtype=float).reshape(-1)
-    if h.size == 0:
-        return h.copy()
-    k = kernels()
-    if k is not None:  # the loop form, the same floats
-        return np.asarray(k.unwrap_headings(float(yaw), np.ascontiguousarray(h)))
-    steps = wrap_angle(np.diff(h, prepend=yaw))
-    return np.asarray(yaw + np.cumsum(steps))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -356,7 +333,8 @@ class MPCProblem:
             return math.inf
         prev = self.feasible_input(prev_input)
         if len(u) <= _SCALAR_ROWS:
-            return self._violation_scalar(u.tolist(), (float(prev[0]), float(prev[1])))
+            sc = self._scalars  # the same value in plain floats (see bound_violation)
+            return bound_violation(u.tolist(), (float(prev[0]), float(prev[1])), sc, self._steer)
         du = np.diff(np.vstack([prev, u]), axis=0)
         parts = [
             self.u_lower - u,
@@ -368,33 +346,6 @@ class MPCProblem:
         if k is not None:
             parts.append((np.abs(u[:, 1]) - k * u[:, 0])[:, None])
         return float(max(0.0, max(float(np.max(p)) for p in parts)))
-
-    def _violation_scalar(self, rows: list[list[float]], prev: tuple[float, float]) -> float:
-        """:meth:`violation` of finite ``rows`` in plain floats (the same value: each term
-        is one subtraction or product, and the maximum does not depend on the order)."""
-        sc = self._scalars
-        v_lo, v_hi, w_max = sc["v_lo"], sc["v_hi"], sc["w_max"]
-        dv_lo, dv_hi, dw = sc["dv_lo"], sc["dv_hi"], sc["dw"]
-        k = self._steer
-        worst = 0.0
-        pv, pw = prev
-        for v, w in rows:
-            dv, dwi = v - pv, w - pw
-            worst = max(
-                worst,
-                v_lo - v,
-                v - v_hi,
-                -w_max - w,
-                w - w_max,
-                dv_lo - dv,
-                dv - dv_hi,
-                -dw - dwi,
-                dwi - dw,
-            )
-            if k is not None:
-                worst = max(worst, abs(w) - k * v)
-            pv, pw = v, w
-        return float(worst)
 
     # ------------------------------------------------------------------ prediction, cost
     def predict(self, state: FloatArray, u: FloatArray, np_: int) -> FloatArray:

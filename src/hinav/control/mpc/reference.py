@@ -28,6 +28,7 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.control.mpc.compiled import kernels
 from hinav.control.reference import curvature_speed_limit, stopping_speed
+from hinav.core.geometry import wrap_angle
 from hinav.core.models import Bicycle, Unicycle
 from hinav.core.path import Path
 
@@ -288,3 +289,27 @@ def reference_kernel(
         float(rejoin_distance),
     )
     return ReferenceTrajectory(stations=st, states=states, inputs=inputs)
+
+
+def unwrap_headings(yaw: float, headings: FloatArray) -> FloatArray:
+    """Unwrap reference headings relative to the current yaw.
+
+    The first heading is moved by a multiple of 2 pi to within pi of ``yaw``; each next
+    one to within pi of its predecessor. Then ``yaw - headings[0]`` is the heading error
+    wrapped to (-pi, pi], and the reference stays continuous along the horizon.
+
+    Args:
+        yaw: Current yaw [rad] (any value, wrapped or not).
+        headings: ``(N,)`` reference headings [rad].
+
+    Returns:
+        ``(N,)`` unwrapped headings [rad].
+    """
+    h = np.asarray(headings, dtype=float).reshape(-1)
+    if h.size == 0:
+        return h.copy()
+    k = kernels()
+    if k is not None:  # the loop form, the same floats
+        return np.asarray(k.unwrap_headings(float(yaw), np.ascontiguousarray(h)))
+    steps = wrap_angle(np.diff(h, prepend=yaw))
+    return np.asarray(yaw + np.cumsum(steps))
