@@ -88,3 +88,45 @@ def test_a_cluster_that_doubles_in_one_scan_is_a_merge_not_a_measurement() -> No
     v = np.array(_walk(TrackingConfig(), 30, box_from=20, box_points=12))
     assert np.linalg.norm(v[20] - truth) < 0.1
     assert np.all(np.linalg.norm(v[20:] - truth, axis=1) < 0.15)
+
+
+def _random_scan(rng: np.random.Generator) -> np.ndarray:
+    """A full-circle scan in beam order: walls at random ranges with gaps and small
+    objects (random clusters of every size) [m]."""
+    n = int(rng.integers(0, 400))
+    angles = np.sort(rng.uniform(-np.pi, np.pi, n))
+    ranges = np.repeat(rng.uniform(0.5, 8.0, 12), -(-n // 12))[:n]
+    ranges = ranges + rng.normal(0.0, 0.05, n) * rng.integers(0, 2, n)
+    return np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
+
+
+def test_small_clusters_equal_the_per_label_loop_they_replaced() -> None:
+    from hinav.planning.tracking import cluster, small_clusters
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        pts = _random_scan(rng)
+        labels = cluster(pts, 0.25)
+        got = small_clusters(pts, labels, 3, 1.0)
+        expected = []
+        for lab in np.unique(labels):
+            member = pts[labels == lab]
+            extent = np.ptp(member, axis=0)
+            if len(member) >= 3 and float(np.hypot(*extent)) <= 1.0:
+                expected.append(member)
+        assert len(got) == len(expected)
+        for g, e in zip(got, expected, strict=True):
+            assert np.array_equal(g, e)
+
+
+def test_the_thinned_trail_equals_the_norm_loop_it_replaced() -> None:
+    from hinav.planning.tracking import _spaced
+
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        past = np.cumsum(rng.normal(0.0, 0.06, size=(int(rng.integers(1, 80)), 2)), axis=0)
+        keep = [0]
+        for i in range(1, len(past)):
+            if np.linalg.norm(past[i] - past[keep[-1]]) >= 0.1:
+                keep.append(i)
+        assert _spaced(past, 0.1) == keep

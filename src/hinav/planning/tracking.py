@@ -28,6 +28,7 @@ hits slide along a wall as the robot moves, but the surfaces are still where the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -161,30 +162,59 @@ def _fitted_velocity(
 
 
 class _Surface:
-    """A scan's points in beam order, joined into segments where neighbours are close."""
+    """A scan's points in beam order, joined into segments where neighbours are close.
+
+    The segments and their KD-tree are built on the first query: most scans are never
+    compared against (only a moving track's points are, ``baseline`` seconds later).
+    """
 
     def __init__(self, points: FloatArray, link: float) -> None:
-        p = np.asarray(points, dtype=float)
-        if len(p) >= 2:
-            gap = np.linalg.norm(np.diff(p, axis=0), axis=1)
-            keep = gap <= link
-            a = np.vstack([p[:-1][keep], p])
-            b = np.vstack([p[1:][keep], p])  # the points themselves as zero-length segments
-        else:
-            a = b = p
-        self.a, self.b = a, b
-        self.tree = cKDTree(0.5 * (a + b))
-        self.k = min(6, len(a))
+        self._points = np.asarray(points, dtype=float)
+        self._link = float(link)
+        self._built: tuple[FloatArray, FloatArray, cKDTree, int] | None = None
+
+    def _build(self) -> tuple[FloatArray, FloatArray, cKDTree, int]:
+        if self._built is None:
+            p = self._points
+            if len(p) >= 2:
+                gap = np.linalg.norm(np.diff(p, axis=0), axis=1)
+                keep = gap <= self._link
+                a = np.vstack([p[:-1][keep], p])
+                b = np.vstack([p[1:][keep], p])  # the points themselves as zero-length segments
+            else:
+                a = b = p
+            self._built = (a, b, cKDTree(0.5 * (a + b)), min(6, len(a)))
+        return self._built
 
     def distance(self, points: FloatArray) -> FloatArray:
         """Distance [m] from points ``(Q, 2)`` to the nearest segment."""
         from hinav.core.geometry import point_segment_distance
 
+        a, b, tree, k = self._build()
         q = np.asarray(points, dtype=float)
-        _, idx = self.tree.query(q, k=self.k)
+        _, idx = tree.query(q, k=k)
         idx = np.asarray(idx).reshape(len(q), -1)
-        d = point_segment_distance(q[:, None, :], self.a[idx], self.b[idx])
+        d = point_segment_distance(q[:, None, :], a[idx], b[idx])
         return np.asarray(d.min(axis=1))
+
+
+def small_clusters(
+    points: FloatArray, labels: np.ndarray, min_points: int, max_size: float
+) -> list[FloatArray]:
+    """The clusters of ``points`` ``(P, 2)`` [m] (``labels`` ``(P,)`` from :func:`cluster`)
+    with at least ``min_points`` points and a bounding-box diagonal of at most
+    ``max_size`` [m], in label order, each ``(P_i, 2)`` with its points in beam order."""
+    if len(points) == 0:
+        return []
+    order = np.argsort(labels, kind="stable")  # beam order within each label
+    grouped = points[order]
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(labels[order])) + 1])
+    ends = np.append(starts[1:], len(grouped))
+    extent = np.maximum.reduceat(grouped, starts, axis=0) - np.minimum.reduceat(
+        grouped, starts, axis=0
+    )
+    small = (ends - starts >= min_points) & (np.hypot(extent[:, 0], extent[:, 1]) <= max_size)
+    return [grouped[a:b] for a, b in zip(starts[small].tolist(), ends[small].tolist(), strict=True)]
 
 
 @dataclass
@@ -237,12 +267,7 @@ class MovingObstacleTracker:
             self.history.append((time, _Surface(pts, cfg.cluster_distance)))
         self.history = [(t, tree) for t, tree in self.history if time - t <= 2.0 * cfg.baseline]
         labels = cluster(pts, cfg.cluster_distance)
-        clusters: list[FloatArray] = []
-        for lab in np.unique(labels):
-            member = pts[labels == lab]
-            extent = np.ptp(member, axis=0)
-            if len(member) >= cfg.min_points and float(np.hypot(*extent)) <= cfg.max_size:
-                clusters.append(member)
+        clusters = small_clusters(pts, labels, cfg.min_points, cfg.max_size)
         centroids = np.array([c.mean(axis=0) for c in clusters]).reshape(-1, 2)
         new_tracks: list[Track] = []
         used: set[int] = set()
@@ -253,11 +278,13 @@ class MovingObstacleTracker:
             # split for a scan, by a dropped beam, and joins again)
             young = np.array([t.age < cfg.min_age for t in self.tracks])
             d = d + np.where(young, 0.5 * cfg.cluster_distance, 0.0)[None, :]
+            taken = np.zeros(len(old), dtype=bool)
             for i in np.argsort(d.min(axis=1)):
-                j = int(np.argmin(np.where([k in used for k in range(len(old))], np.inf, d[i])))
+                j = int(np.argmin(np.where(taken, np.inf, d[i])))
                 if d[i, j] > cfg.gate or j in used:
                     continue
                 used.add(j)
+                taken[j] = True
                 prev = self.tracks[j]
                 measured = (centroids[i] - prev.centroid) / max(time - prev.seen_at, dt)
                 n_new, n_old = len(clusters[i]), len(prev.points)
@@ -351,10 +378,20 @@ class MovingObstacleTracker:
             out.append((points[None, :, :] + shifts[:, None, :]).reshape(-1, 2))
             if len(t.trail) > 1:
                 past = np.array([c for _, c in t.trail])
-                keep = [0]
-                for i in range(1, len(past)):  # one copy per sweep_step of the trail
-                    if np.linalg.norm(past[i] - past[keep[-1]]) >= cfg.sweep_step:
-                        keep.append(i)
-                offsets = past[keep] - t.centroid
+                offsets = past[_spaced(past, cfg.sweep_step)] - t.centroid
                 out.append((t.points[None, :, :] + offsets[:, None, :]).reshape(-1, 2))
         return np.vstack(out) if out else np.zeros((0, 2))
+
+
+def _spaced(points: FloatArray, spacing: float) -> list[int]:
+    """Indices of a thinned polyline ``(N, 2)`` [m]: the first point, then each point at
+    least ``spacing`` [m] from the last one kept (plain floats: the loop is sequential)."""
+    xy = points.tolist()
+    keep = [0]
+    kx, ky = xy[0]
+    for i in range(1, len(xy)):
+        dx, dy = xy[i][0] - kx, xy[i][1] - ky
+        if math.sqrt(dx * dx + dy * dy) >= spacing:
+            keep.append(i)
+            kx, ky = xy[i]
+    return keep
