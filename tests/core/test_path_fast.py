@@ -51,3 +51,13 @@ def test_curvature_of_a_circle() -> None:
     a = np.linspace(0.0, np.pi, 400)
     path = Path(2.0 * np.column_stack([np.cos(a), np.sin(a)]))
     np.testing.assert_allclose(path.curvature_at(np.linspace(0.3, 2.8, 9)), 0.5, rtol=1e-2)
+
+
+def test_points_and_headings_at_equal_point_at_and_heading_at() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        path = Path(np.cumsum(rng.normal(0.0, 0.3, (int(rng.integers(2, 40)), 2)), axis=0))
+        s = rng.uniform(-0.5, path.length + 0.5, int(rng.integers(1, 70)))
+        p, h = path.points_and_headings_at(s)
+        assert np.array_equal(p, path.point_at(s))
+        assert np.array_equal(h, path.heading_at(s))

@@ -181,6 +181,14 @@ class Path:
         h = (1.0 - t) * self._vertex_heading[i] + t * self._vertex_heading[i + 1]
         return wrap_angle(h)
 
+    def points_and_headings_at(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`point_at` ``(..., 2)`` [m] and :meth:`heading_at` ``(...)`` [rad] of arc
+        lengths ``s`` [m] at once (the segments are looked up once)."""
+        _, i, t = self._locate(np.asarray(s, dtype=float))
+        points = np.asarray(self.points[i] + t[..., None] * self._seg[i])
+        h = (1.0 - t) * self._vertex_heading[i] + t * self._vertex_heading[i + 1]
+        return points, wrap_angle(h)
+
     def segment_heading_at(self, s: FloatArray | float) -> FloatArray:
         """Heading [rad] of the segment that contains ``s`` (piecewise constant)."""
         _, i, _ = self._locate(np.asarray(s, dtype=float))

@@ -13,12 +13,12 @@ run the numpy code.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import ModuleType
 
-_state: dict[str, bool] = {"enabled": os.environ.get("HINAV_COMPILED", "1") != "0"}
+from hinav.core.compiled import STATE as _state  # one switch for every layer's kernels
+
 _loaded: list[ModuleType | None] = []
 
 

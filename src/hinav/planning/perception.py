@@ -32,9 +32,15 @@ from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from hinav._types import FloatArray
+from hinav.core.compiled import core_kernels
 from hinav.core.distance import DistanceField
 from hinav.core.lidar import Scan
 from hinav.planning import backend
+
+EXHAUSTIVE_PAIRS = 200_000
+"""With the compiled kernels, :meth:`ObstacleView.nearest` compares every query with
+every point up to this many pairs (a few per-cycle path checks: cheaper than building a
+KD-tree), and queries the KD-tree beyond."""
 
 
 @dataclass(frozen=True)
@@ -81,7 +87,13 @@ class ObstacleView:
         q = np.asarray(positions, dtype=float)
         shape = q.shape[:-1]
         flat = q.reshape(-1, 2)
-        if self.tree is not None:
+        n_pts = len(self.points)
+        kernels = core_kernels() if 0 < len(flat) * n_pts <= EXHAUSTIVE_PAIRS else None
+        if kernels is not None:  # the same answers as the KD-tree, without building it
+            pts = np.asarray(self.points, dtype=float)
+            d, idx = kernels.nearest_points(np.ascontiguousarray(flat), pts)
+            near = self.points[idx]
+        elif self.tree is not None:
             d, idx = self.tree.query(flat)
             near = self.points[np.minimum(idx, len(self.points) - 1)]
         else:

@@ -51,8 +51,7 @@ def path_clearance(
     Returns:
         ``(clearance (N,) [m], nearest obstacle point (N, 2) [m])``.
     """
-    pts = path.point_at(s)
-    yaw = path.heading_at(s)
+    pts, yaw = path.points_and_headings_at(s)
     c, sn = np.cos(yaw), np.sin(yaw)
     cx = pts[:, 0, None] + c[:, None] * offsets[:, 0] - sn[:, None] * offsets[:, 1]
     cy = pts[:, 1, None] + sn[:, None] * offsets[:, 0] + c[:, None] * offsets[:, 1]

@@ -1,0 +1,106 @@
+"""Compiled inner loops of the core layer (numba): nearest points, lidar rays, contacts.
+
+Imported only on first use (see :mod:`hinav.core.compiled`); every kernel is compiled
+once per machine and cached on disk (``cache=True``). Each is the loop form of a numpy
+expression elsewhere in :mod:`hinav` (named in its docstring), written operation for
+operation in the same order so that both give the same floats; the numpy form stays the
+reference and the fallback, and the tests compare the two.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def nearest_points(queries: Any, points: Any) -> Any:  # pragma: no cover - compiled
+    """Nearest of ``points`` ``(P, 2)`` [m] to each of ``queries`` ``(Q, 2)`` [m], by
+    exhaustive search: ``(distances (Q,) [m], indices (Q,))``, the first index on a tie.
+
+    The distance is ``sqrt(dx * dx + dy * dy)``, as ``scipy.spatial.cKDTree.query``
+    forms it (the tests check that the two agree to the last bit). ``P >= 1``.
+    """
+    m = queries.shape[0]
+    n = points.shape[0]
+    dist = np.empty(m)
+    index = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        qx = queries[i, 0]
+        qy = queries[i, 1]
+        best = np.inf
+        arg = 0
+        for j in range(n):
+            dx = qx - points[j, 0]
+            dy = qy - points[j, 1]
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best = d2
+                arg = j
+        dist[i] = math.sqrt(best)
+        index[i] = arg
+    return dist, index
+
+
+@_jit
+def disc_clearance(
+    x: float,
+    y: float,
+    radius: float,
+    centers: Any,
+    radii: Any,
+    starts: Any,
+    ends: Any,
+    owner: Any,
+    n_polygons: int,
+) -> float:  # pragma: no cover - compiled
+    """Clearance [m] of a disc footprint of ``radius`` [m] centred at ``(x, y)`` [m] from
+    discs (``centers`` ``(N, 2)``, ``radii`` ``(N,)`` [m]) and polygons (their edges
+    ``starts``, ``ends`` ``(E, 2)`` [m], ``owner`` ``(E,)`` the polygon of each edge):
+    ``min`` of :func:`hinav.core.collision._circles_clearance` and
+    ``_polygons_clearance`` for one pose (0 inside a polygon, never negative; ``inf``
+    with neither)."""
+    best = np.inf
+    if radii.shape[0] > 0:
+        dc = np.inf
+        for j in range(radii.shape[0]):
+            d = np.hypot(centers[j, 0] - x, centers[j, 1] - y) - radius - radii[j]
+            if d < dc:
+                dc = d
+        best = max(dc, 0.0)
+    n_edges = starts.shape[0]
+    if n_polygons > 0:
+        de = np.inf
+        crossings = np.zeros(n_polygons, dtype=np.int64)
+        for e in range(n_edges):
+            ax = starts[e, 0]
+            ay = starts[e, 1]
+            bx = ends[e, 0]
+            by = ends[e, 1]
+            abx = bx - ax
+            aby = by - ay
+            apx = x - ax
+            apy = y - ay
+            denom = abx * abx + aby * aby
+            t = (apx * abx + apy * aby) / max(denom, 1e-12)
+            t = min(max(t, 0.0), 1.0)
+            dx = x - (ax + t * abx)
+            dy = y - (ay + t * aby)
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < de:
+                de = d
+            if (ay > y) != (by > y):
+                if x < ax + (y - ay) * (bx - ax) / (by - ay):
+                    crossings[owner[e]] += 1
+        inside = False
+        for i in range(n_polygons):
+            if crossings[i] % 2 == 1:
+                inside = True
+        dp = 0.0 if inside else max(de - radius, 0.0)
+        best = min(best, dp)
+    return best
