@@ -29,7 +29,6 @@ def test_exhaustive_nearest_points_equal_the_kd_tree_to_the_last_bit() -> None:
         assert np.array_equal(pts[i], pts[i_tree])
 
 
-
 def _random_world(rng: np.random.Generator) -> World:
     circles = tuple(
         CircleObstacle((float(x), float(y)), float(r))
@@ -64,3 +63,21 @@ def test_disc_contacts_and_clearances_equal_the_numpy_code() -> None:
                 assert d_cap == clearance(fp, pose, snap, max_distance=0.3)
             contacts += hit
     assert 100 < contacts < 2900  # both answers are exercised
+
+
+def test_lidar_ranges_equal_the_numpy_code_to_the_last_bit() -> None:
+    from hinav.core.lidar import Lidar, LidarConfig
+
+    rng = np.random.default_rng(8)
+    lidar = Lidar(LidarConfig(beams=90, range=4.0))
+    inside = 0
+    for _ in range(150):
+        snap = _random_world(rng).snapshot(0.0)
+        for pose in rng.uniform(-3.5, 3.5, (5, 3)):
+            with backend.use_compiled(True):
+                got = lidar.cast(snap, pose)
+            with backend.use_compiled(False):
+                expected = lidar.cast(snap, pose)
+            assert np.array_equal(got, expected)
+            inside += bool(np.all(got == 0.0))
+    assert inside > 0  # the inside-a-polygon answer is exercised

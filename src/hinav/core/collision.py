@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import ModuleType
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from hinav._types import BoolArray, FloatArray, IntArray
+from hinav.core.compiled import core_kernels
 from hinav.core.geometry import (
     point_segment_distance,
     points_in_polygons,
@@ -293,8 +295,35 @@ def footprint_collides(footprint: Footprint, pose: FloatArray, snapshot: Snapsho
         True when the clearance is at most :data:`CONTACT_TOLERANCE`.
     """
     poses = _as_poses(pose)
+    if footprint.radius is not None and (kernels := core_kernels()) is not None:
+        tol = CONTACT_TOLERANCE
+        hit = _disc_clearance(kernels, footprint.radius, poses[0], snapshot)
+        if hit > tol and snapshot.grid is not None:
+            hit = float(_grid_clearance_within(footprint, poses, snapshot.grid, tol)[0])
+        return hit <= tol
     reach = footprint.circumscribed_radius + CONTACT_TOLERANCE + _BROAD_MARGIN
     return bool(_collisions(footprint, poses, _near_polygons(snapshot, poses[0], reach))[0])
+
+
+def _disc_clearance(
+    kernels: ModuleType, radius: float, pose: FloatArray, snapshot: Snapshot
+) -> float:
+    """``min`` of :func:`_circles_clearance` and :func:`_polygons_clearance` of a disc
+    footprint at one pose ``(3,)``, compiled (the same floats)."""
+    starts, ends = snapshot.edges
+    return float(
+        kernels.disc_clearance(
+            float(pose[0]),
+            float(pose[1]),
+            float(radius),
+            snapshot.circle_centers,
+            snapshot.circle_radii,
+            starts,
+            ends,
+            snapshot.edge_owner,
+            len(snapshot.polygons),
+        )
+    )
 
 
 _BROAD_MARGIN = 1e-6  # [m] beyond round-off: a polygon this far cannot be touched
@@ -347,9 +376,12 @@ def clearance(
     if not max_distance >= 0:
         raise ValueError("max_distance must be >= 0 [m]")
     poses = _as_poses(pose)
-    d = _circles_clearance(footprint, poses, snapshot.circle_centers, snapshot.circle_radii)
-    d = np.minimum(d, _polygons_clearance(footprint, poses, snapshot))
-    best = min(float(d[0]), max_distance)
+    if footprint.radius is not None and (kernels := core_kernels()) is not None:
+        best = min(_disc_clearance(kernels, footprint.radius, poses[0], snapshot), max_distance)
+    else:
+        d = _circles_clearance(footprint, poses, snapshot.circle_centers, snapshot.circle_radii)
+        d = np.minimum(d, _polygons_clearance(footprint, poses, snapshot))
+        best = min(float(d[0]), max_distance)
     if snapshot.grid is not None and best > 0:
         best = min(best, float(_grid_clearance(footprint, poses, snapshot.grid, best)[0]))
     return best

@@ -94,9 +94,8 @@ def disc_clearance(
             d = math.sqrt(dx * dx + dy * dy)
             if d < de:
                 de = d
-            if (ay > y) != (by > y):
-                if x < ax + (y - ay) * (bx - ax) / (by - ay):
-                    crossings[owner[e]] += 1
+            if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+                crossings[owner[e]] += 1
         inside = False
         for i in range(n_polygons):
             if crossings[i] % 2 == 1:
@@ -104,3 +103,63 @@ def disc_clearance(
         dp = 0.0 if inside else max(de - radius, 0.0)
         best = min(best, dp)
     return best
+
+
+@_jit
+def cast_polygons(
+    ox: float,
+    oy: float,
+    directions: Any,
+    starts: Any,
+    ends: Any,
+    owner: Any,
+    n_polygons: int,
+    max_range: float,
+    best: Any,
+) -> bool:  # pragma: no cover - compiled
+    """The polygon part of :meth:`hinav.core.lidar.Lidar.cast`: lowers ``best`` ``(B,)``
+    [m] in place to the distance along each unit direction ``(B, 2)`` from ``(ox, oy)``
+    [m] to the first polygon edge (``starts``, ``ends`` ``(E, 2)`` [m], ``owner``
+    ``(E,)`` each edge's polygon) within ``max_range`` [m] of the origin, as
+    :func:`hinav.core.geometry.ray_segment_distance` computes it. Returns whether the
+    origin is inside a polygon (even-odd; ``best`` is then untouched)."""
+    n_edges = starts.shape[0]
+    crossings = np.zeros(n_polygons, dtype=np.int64)
+    for e in range(n_edges):
+        ax = starts[e, 0]
+        ay = starts[e, 1]
+        bx = ends[e, 0]
+        by = ends[e, 1]
+        if (ay > oy) != (by > oy) and ox < ax + (oy - ay) * (bx - ax) / (by - ay):
+            crossings[owner[e]] += 1
+    for i in range(n_polygons):
+        if crossings[i] % 2 == 1:
+            return True
+    for e in range(n_edges):
+        ax = starts[e, 0]
+        ay = starts[e, 1]
+        ex = ends[e, 0] - ax
+        ey = ends[e, 1] - ay
+        # point_segment_distance(origin, a, b) <= max_range
+        apx = ox - ax
+        apy = oy - ay
+        denom = ex * ex + ey * ey
+        t = (apx * ex + apy * ey) / max(denom, 1e-12)
+        t = min(max(t, 0.0), 1.0)
+        dx = ox - (ax + t * ex)
+        dy = oy - (ay + t * ey)
+        if not math.sqrt(dx * dx + dy * dy) <= max_range:
+            continue
+        wx = ax - ox
+        wy = ay - oy
+        for k in range(directions.shape[0]):
+            d0 = directions[k, 0]
+            d1 = directions[k, 1]
+            den = d0 * ey - d1 * ex
+            if not abs(den) > 1e-12:
+                continue
+            s = (wx * ey - wy * ex) / den
+            u = (wx * d1 - wy * d0) / den
+            if s >= 0.0 and u >= 0.0 and u <= 1.0 and s < best[k]:
+                best[k] = s
+    return False

@@ -38,6 +38,7 @@ from pydantic import Field, model_validator
 
 from hinav._types import BoolArray, FloatArray, IntArray
 from hinav.config import Config, NonNegFloat, Pose2, PosFloat, PosInt, UnitFloat
+from hinav.core.compiled import core_kernels
 from hinav.core.geometry import (
     point_segment_distance,
     points_in_polygons,
@@ -314,7 +315,22 @@ class Lidar:
                 d = ray_circle_distance(origin, dirs, centers[near], radii[near])
                 best = np.minimum(best, d.min(axis=1))
 
-        if snapshot.polygons:
+        if snapshot.polygons and (kernels := core_kernels()) is not None:
+            starts, ends = snapshot.edges
+            inside = kernels.cast_polygons(
+                float(origin[0]),
+                float(origin[1]),
+                dirs,
+                starts,
+                ends,
+                snapshot.edge_owner,
+                len(snapshot.polygons),
+                float(max_range),
+                best,
+            )
+            if inside:
+                return np.zeros(len(dirs))
+        elif snapshot.polygons:
             starts, ends = snapshot.edges
             if np.any(points_in_polygons(origin, snapshot.polygons, (starts, ends))):
                 return np.zeros(len(dirs))

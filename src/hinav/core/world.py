@@ -348,6 +348,22 @@ class World:
         _ = snap.edges, snap.polygon_boxes, snap.edge_owner  # computed once, reused
         return snap
 
+    @cached_property
+    def _moving_parts(
+        self,
+    ) -> tuple[list[MovingObstacle], list[MovingObstacle], FloatArray, BoolArray]:
+        """The moving discs and polygons, every disc's radius [m] and which discs move
+        (the same at every instant; the arrays are read-only, shared by the snapshots)."""
+        mov_c = [m for m in self.moving if m.radius is not None]
+        mov_p = [m for m in self.moving if m.polygon is not None]
+        mr = np.array([m.radius for m in mov_c], dtype=float)
+        radii = np.concatenate([self._static.circle_radii, mr])
+        mask = np.zeros(len(radii), dtype=bool)
+        mask[len(self.circles) :] = True
+        radii.setflags(write=False)
+        mask.setflags(write=False)
+        return mov_c, mov_p, radii, mask
+
     def snapshot(self, t: float) -> Snapshot:
         """The geometry at time ``t`` [s] (the static part is built once and shared)."""
         static = self._static
@@ -360,16 +376,11 @@ class World:
             return snap
         centers, radii = static.circle_centers, static.circle_radii
         vel = static.circle_velocities
-        mov_c = [m for m in self.moving if m.radius is not None]
-        mov_p = [m for m in self.moving if m.polygon is not None]
+        mov_c, mov_p, radii, mask = self._moving_parts
         if mov_c:
             states = np.array([m._state_one(float(t)) for m in mov_c]).reshape(-1, 4)
-            mr = np.array([m.radius for m in mov_c], dtype=float)
-            centers = np.vstack([centers, states[:, :2]])
-            radii = np.concatenate([radii, mr])
-            vel = np.vstack([vel, states[:, 2:]])
-        mask = np.zeros(len(radii), dtype=bool)
-        mask[len(self.circles) :] = True
+            centers = np.concatenate((centers, states[:, :2]))
+            vel = np.concatenate((vel, states[:, 2:]))
         moving_polys = tuple(m.outline_at(t) for m in mov_p)
         snap = Snapshot(
             time=float(t),
