@@ -33,4 +33,22 @@ def core_kernels() -> ModuleType | None:
     return _loaded[0]
 
 
-__all__ = ["STATE", "core_kernels"]
+def warm_up_core() -> bool:
+    """Compile (or load from the disk cache) the core kernels now, on tiny inputs, so the
+    first control cycle does not pay for it. Returns whether the kernels are in use."""
+    kernels = core_kernels()
+    if kernels is None:
+        return False
+    import numpy as np
+
+    pts = np.zeros((1, 2))
+    square = np.array([[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0]])
+    starts, ends = square, np.roll(square, -1, axis=0)
+    owner = np.zeros(4, dtype=np.int64)
+    kernels.nearest_points(pts, pts)
+    kernels.disc_clearance(0.0, 0.0, 0.1, pts, np.ones(1), starts, ends, owner, 1)
+    kernels.cast_polygons(0.0, 0.0, np.array([[1.0, 0.0]]), starts, ends, owner, 1, 5.0, np.ones(1))
+    return True
+
+
+__all__ = ["STATE", "core_kernels", "warm_up_core"]

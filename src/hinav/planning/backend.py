@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from types import ModuleType
 
 from hinav.core.compiled import STATE as _state  # one switch for every layer's kernels
+from hinav.core.compiled import warm_up_core
 
 _loaded: list[ModuleType | None] = []
 
@@ -65,6 +66,7 @@ def warm_up() -> bool:
     if _WARM:
         return True
     _WARM = True
+    warm_up_core()
     import numpy as np
 
     from hinav.core.models import Footprint, Robot, Unicycle
