@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -141,3 +143,32 @@ def test_aisle_with_a_budget_spreads_its_replans_over_cycles_and_never_exceeds_i
     # a replan that went on over cycles says how long it took, and never was more work
     # per cycle than the budget
     assert all(r["evaluations"] <= 4 * r["cycles"] for r in finished if "evaluations" in r)
+
+
+@pytest.mark.loop
+def test_the_local_paths_of_aisles_replans_are_the_same_generated_over_cycles() -> None:
+    """Situations recorded from the default scenario: every local-path generation its
+    replans ran, generated again at once and over cycles of 1 and 5 evaluations."""
+    from hinav.scenario.spec import load_scenario
+
+    scenario = load_scenario("aisle")
+    recorded: list[tuple[Any, ...]] = []
+    original = DWAPlanner.path_search
+
+    def recording(self: DWAPlanner, *args: Any) -> Any:
+        recorded.append((self, *[a.copy() if isinstance(a, np.ndarray) else a for a in args]))
+        return original(self, *args)
+
+    from hinav.sim.episode import run_episode
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(DWAPlanner, "path_search", recording)
+        run_episode(scenario)
+    assert len(recorded) >= 10
+    for dwa, pose, vel, goal, view, last, _control in recorded[:: max(len(recorded) // 12, 1)]:
+        whole = dwa.generate_path(pose, vel, goal, view, last)
+        for budget in (1, 5):
+            search = BudgetedSearch(dwa.path_search(pose, vel, goal, view, last))
+            while not search.advance(budget):
+                pass
+            assert search.result is not None and same_result(search.result, whole)
