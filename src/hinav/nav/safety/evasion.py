@@ -21,7 +21,6 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from hinav._types import FloatArray
-from hinav.core.collision import points_clearance
 from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
@@ -32,6 +31,7 @@ from hinav.nav.safety.rollouts import (
     RolloutGrid,
     heading_rollouts,
     moving_clearance,
+    static_clearance,
     stopping_rollouts,
 )
 
@@ -163,11 +163,11 @@ class Evasion:
 
         def clearance(rollouts: FloatArray) -> tuple[FloatArray, FloatArray]:
             """Clearance as predicted and with the mover's spread taken off."""
-            fixed = points_clearance(self.footprint, rollouts, static)
+            fixed = static_clearance(self.footprint, rollouts, static)
             if len(fixed_static) > len(static):
                 fixed[:, :short] = np.minimum(
                     fixed[:, :short],
-                    points_clearance(self.footprint, rollouts[:, :short], fixed_static),
+                    static_clearance(self.footprint, rollouts[:, :short], fixed_static),
                 )
             mover = moving_clearance(self.footprint, rollouts, self.evade_times, moving, velocities)
             spread = self.config.evade_spread * self.evade_times
@@ -216,9 +216,15 @@ class Evasion:
         first, contact = merit(clear, need)
         hit = merit(nominal, 0.0)[1]  # contact as predicted, without the spread
         if self._path_tree is not None:  # leaving the corridor counts as a margin violation
-            d_path = self._path_tree.query(rollouts[..., :2].reshape(-1, 2))[0]
-            d_path = np.asarray(d_path).reshape(rollouts.shape[:2])
-            out = d_path > max(self.config.evade_corridor, float(d_path[0, 0]) + 0.05)
+            # (each rollout starts at the pose): only distances up to the limit matter, so
+            # the search stops there; a point beyond it comes back as inf (still "out")
+            limit = max(
+                self.config.evade_corridor, float(self._path_tree.query(pose[:2])[0]) + 0.05
+            )
+            d_path = self._path_tree.query(
+                rollouts[..., :2].reshape(-1, 2), distance_upper_bound=limit * (1.0 + 1e-12) + 1e-12
+            )[0]
+            out = np.asarray(d_path).reshape(rollouts.shape[:2]) > limit
             first = np.minimum(first, np.where(np.any(out, axis=1), np.argmax(out, axis=1), never))
         held_first, held_contact = merit(held_clear, need)
         held_hit = merit(held_nominal, 0.0)[1]

@@ -33,13 +33,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from hinav._types import FloatArray
-from hinav.core.collision import points_clearance
 from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.nav.safety.config import SafetyAction, SafetyConfig, SafetyVerdict
 from hinav.nav.safety.obstacles import moving_points, static_points
-from hinav.nav.safety.rollouts import RolloutGrid, moving_clearance, stopping_rollouts
+from hinav.nav.safety.rollouts import (
+    RolloutGrid,
+    moving_clearance,
+    static_clearance,
+    stopping_rollouts,
+)
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,7 @@ class CommandGuard:
         if cfg.near_moving > 0 and movers is not None and speed > cfg.near_moving_speed:
             r_c = self.footprint.circumscribed_radius
             close, _ = moving_points(movers, obs, r_c + cfg.near_moving, 0.0)
-            near = float(points_clearance(self.footprint, pose, close)) if len(close) else math.inf
+            near = float(static_clearance(self.footprint, pose, close)) if len(close) else math.inf
             if near < cfg.near_moving and cfg.near_moving_speed / speed < cap:
                 cap = cfg.near_moving_speed / speed
                 cap_reason = "moving_obstacle"
@@ -130,7 +134,7 @@ class CommandGuard:
             step=grid.step,
             steps=grid.steps,
         )
-        clear_static = points_clearance(self.footprint, rollouts, static)
+        clear_static = static_clearance(self.footprint, rollouts, static)
         clear_moving = moving_clearance(self.footprint, rollouts, grid.times, moving, velocities)
         clear = np.minimum(clear_static, clear_moving)
         worst = clear.min(axis=1)

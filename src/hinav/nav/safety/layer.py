@@ -24,6 +24,7 @@ from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.interfaces.types import StackContext
+from hinav.nav.safety.compiled import warm_up
 from hinav.nav.safety.config import Fault, SafetyAction, SafetyConfig, SafetyVerdict
 from hinav.nav.safety.evasion import Evasion
 from hinav.nav.safety.guard import CommandGuard
@@ -60,6 +61,7 @@ class SafetyLayer:
         self.command_guard = CommandGuard(config, self.model, self.footprint, self.grid, period)
         self.evasion = Evasion(config, self.model, self.footprint, self.grid, context.global_path)
         self.movers = MoverSource(config, movers)
+        warm_up()  # the compiled kernels, once per process: not in the first cycle
         self.reset()
 
     # the stopping rollouts' sampling, for callers that replay them

@@ -18,7 +18,8 @@ import numpy as np
 from hinav._types import FloatArray
 from hinav.core.collision import points_clearance
 from hinav.core.geometry import wrap_angle
-from hinav.core.models import Footprint, Unicycle
+from hinav.core.models import Footprint, RobotLimits, Unicycle
+from hinav.nav.safety.compiled import kernels
 from hinav.nav.safety.config import MAX_ROLLOUT_STEPS, SafetyConfig
 
 
@@ -101,6 +102,36 @@ def velocity_profiles(
     cmds = np.asarray(model.saturate(np.asarray(commands, dtype=float)), dtype=float)
     v0, w0 = (float(x) for x in np.asarray(model.saturate(np.asarray(velocity, dtype=float))))
     n_hold = min(max(math.ceil(hold / step - 1e-9), 0), steps)
+    compiled = kernels()
+    if compiled is not None:
+        v, w = compiled.velocity_profiles(
+            v0,
+            w0,
+            np.ascontiguousarray(cmds.reshape(-1, 2)),
+            n_hold,
+            int(steps),
+            float(step),
+            float(lim.braking),
+            float(lim.max_accel),
+            float(lim.max_yaw_accel),
+        )
+    else:
+        v, w = _ramps(lim, v0, w0, cmds, n_hold, steps, step)
+    w_max = model.yaw_rate_limit(v)
+    return np.stack([v, np.clip(w, -w_max, w_max)], axis=-1)
+
+
+def _ramps(
+    lim: RobotLimits,
+    v0: float,
+    w0: float,
+    cmds: FloatArray,
+    n_hold: int,
+    steps: int,
+    step: float,
+) -> tuple[FloatArray, FloatArray]:
+    """The speeds and yaw rates ``(K, N + 1)`` of :func:`velocity_profiles` before the
+    yaw-rate limit at each speed (numpy; the reference of the compiled kernel)."""
     t = step * np.arange(n_hold + 1)  # (H+1,) times of the holding phase
     tv, tw = cmds[:, 0:1], cmds[:, 1:2]
     # v: brake towards 0 (at ``braking``) while slowing down or reversing, then speed up
@@ -123,8 +154,7 @@ def velocity_profiles(
     w_brake = np.sign(w_end) * np.maximum(np.abs(w_end) - lim.max_yaw_accel * tb, 0.0)
     v = np.concatenate([v_hold, v_brake], axis=1)
     w = np.concatenate([w_hold, w_brake], axis=1)
-    w_max = model.yaw_rate_limit(v)
-    return np.stack([v, np.clip(w, -w_max, w_max)], axis=-1)
+    return v, w
 
 
 def stopping_rollouts(
@@ -200,12 +230,47 @@ def heading_rollouts(
     cmds = np.column_stack([spd, np.zeros(k)])
     v = velocity_profiles(model, start, cmds, hold=hold, step=step, steps=steps)[:, :, 0]
     n_hold = min(max(math.ceil(hold / step - 1e-9), 0), steps)
-    w_max = model.yaw_rate_limit(v)  # (K, N+1)
+    w_max = np.asarray(model.yaw_rate_limit(v), dtype=float)  # (K, N+1)
+    target = np.ascontiguousarray(headings, dtype=float)
+    compiled = kernels()
+    if compiled is not None:
+        w, first = compiled.heading_yaw_rates(
+            float(pose[2]),
+            float(start[1]),
+            target,
+            w_max,
+            n_hold,
+            float(step),
+            float(lim.max_yaw_accel),
+            float(lim.max_yaw_rate),
+        )
+    else:
+        w, first = _heading_yaw_rates(
+            lim, float(pose[2]), float(start[1]), target, w_max, n_hold, step
+        )
+    vel = np.stack([v, w], axis=-1)
+    mean = 0.5 * (vel[:, 1:] + vel[:, :-1])
+    poses = model.rollout(np.asarray(pose, dtype=float), mean, step)
+    first_cmd = np.asarray(model.saturate(np.column_stack([spd, first])), dtype=float)
+    return poses, first_cmd
+
+
+def _heading_yaw_rates(
+    lim: RobotLimits,
+    yaw0: float,
+    w0: float,
+    target: FloatArray,
+    w_max: FloatArray,
+    n_hold: int,
+    step: float,
+) -> tuple[FloatArray, FloatArray]:
+    """The yaw rates ``(K, N + 1)`` [rad/s] of :func:`heading_rollouts` and their first
+    commands ``(K,)`` [rad/s], step by step (numpy; the reference of the compiled kernel)."""
+    k, steps = w_max.shape[0], w_max.shape[1] - 1
     dw = lim.max_yaw_accel * step
     w = np.empty((k, steps + 1))
-    w[:, 0] = start[1]
-    yaw = np.full(k, float(pose[2]))
-    target = np.asarray(headings, dtype=float)
+    w[:, 0] = w0
+    yaw = np.full(k, yaw0)
     first = np.zeros(k)
     for j in range(steps):
         if j < n_hold:
@@ -219,11 +284,21 @@ def heading_rollouts(
         nxt = np.clip(w[:, j] + np.clip(cmd - w[:, j], -dw, dw), -w_max[:, j + 1], w_max[:, j + 1])
         yaw = yaw + 0.5 * (w[:, j] + nxt) * step
         w[:, j + 1] = nxt
-    vel = np.stack([v, w], axis=-1)
-    mean = 0.5 * (vel[:, 1:] + vel[:, :-1])
-    poses = model.rollout(np.asarray(pose, dtype=float), mean, step)
-    first_cmd = np.asarray(model.saturate(np.column_stack([spd, first])), dtype=float)
-    return poses, first_cmd
+    return w, first
+
+
+def static_clearance(footprint: Footprint, poses: FloatArray, points: FloatArray) -> FloatArray:
+    """:func:`~hinav.core.collision.points_clearance` of poses ``(..., 3)`` from points
+    ``(P, 2)`` [m] (a disc footprint on the compiled kernel, the same floats)."""
+    radius = footprint.radius
+    compiled = kernels() if radius is not None else None
+    q = np.asarray(poses, dtype=float)
+    if compiled is None or radius is None or len(points) == 0 or q.size == 0:
+        return points_clearance(footprint, q, points)
+    flat = np.ascontiguousarray(q.reshape(-1, 3))
+    pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+    out = compiled.disc_clearance(flat, pts, float(radius))
+    return np.asarray(out).reshape(q.shape[:-1])
 
 
 def moving_clearance(
@@ -238,6 +313,18 @@ def moving_clearance(
     k, n = poses.shape[0], poses.shape[1]
     if len(points) == 0:
         return np.full((k, n), np.inf)
+    radius = footprint.radius
+    compiled = kernels() if radius is not None else None
+    if compiled is not None and radius is not None:
+        return np.asarray(
+            compiled.disc_moving_clearance(
+                np.ascontiguousarray(poses, dtype=float),
+                np.ascontiguousarray(times, dtype=float),
+                np.ascontiguousarray(points, dtype=float),
+                np.ascontiguousarray(velocities, dtype=float),
+                float(radius),
+            )
+        )
     moved = points[None, :, :] + times[:, None, None] * velocities[None, :, :]  # (N+1, M, 2)
     if footprint.radius is not None:
         diff = poses[:, :, None, :2] - moved[None, :, :, :]
@@ -253,6 +340,7 @@ __all__ = [
     "RolloutGrid",
     "heading_rollouts",
     "moving_clearance",
+    "static_clearance",
     "stopping_rollouts",
     "velocity_profiles",
 ]

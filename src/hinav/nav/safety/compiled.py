@@ -1,0 +1,53 @@
+"""Which implementation runs the safety layer's inner loops: compiled kernels or numpy.
+
+The compiled kernels (:mod:`hinav.nav.safety.kernels`, numba) follow the same switch as
+the planning layer's (:mod:`hinav.planning.backend`: ``HINAV_COMPILED=0`` or
+:func:`~hinav.planning.backend.use_compiled`); the numpy code beside each call site is the
+reference and the fallback, and both give the same floats (the tests compare them). The
+kernels module is imported on first use; :func:`warm_up` compiles (or loads from the disk
+cache) the kernels ahead of the first cycle.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+import numpy as np
+
+from hinav.planning import backend
+
+_loaded: list[ModuleType | None] = []
+_warm: list[bool] = []
+
+
+def kernels() -> ModuleType | None:
+    """The compiled kernels module, or ``None`` (switched off, or numba is missing)."""
+    if not backend.compiled_enabled():
+        return None
+    if not _loaded:
+        module: ModuleType | None
+        try:
+            from hinav.nav.safety import kernels as module
+        except ImportError:  # numba is an ordinary dependency; tolerate an install without
+            module = None
+        _loaded.append(module)
+    return _loaded[0]
+
+
+def warm_up() -> bool:
+    """Compile every kernel now (once per process), on a tiny input; whether they are in use."""
+    module = kernels()
+    if module is None:
+        return False
+    if not _warm:
+        _warm.append(True)
+        poses = np.zeros((1, 2, 3))
+        points = np.ones((1, 2))
+        module.velocity_profiles(0.0, 0.0, np.ones((1, 2)), 1, 2, 0.1, 1.0, 1.0, 1.0)
+        module.heading_yaw_rates(0.0, 0.0, np.ones(1), np.ones((1, 2)), 1, 0.1, 1.0, 1.0)
+        module.disc_clearance(poses[0], points, 0.1)
+        module.disc_moving_clearance(poses, np.zeros(2), points, points, 0.1)
+    return True
+
+
+__all__ = ["kernels", "warm_up"]

@@ -1,0 +1,238 @@
+"""Compiled inner loops of the safety layer (numba): the escapes' yaw rates and the disc
+footprint's clearances.
+
+Imported only on first use (:func:`hinav.nav.safety.compiled.kernels`), compiled once per
+machine and cached on disk (``cache=True``). Each kernel is the loop form of a numpy
+expression in :mod:`hinav.nav.safety.rollouts` (the reference and the fallback), written
+operation for operation in the same order, with numpy's rules for ``minimum``, ``clip``
+and ``sign``, so that both give the same floats; the tests compare the two.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba
+import numpy as np
+
+_jit = numba.njit(cache=True, nogil=True)
+_inline = numba.njit(cache=True, nogil=True, inline="always")
+
+
+@_inline
+def _minimum(a: float, b: float) -> float:  # pragma: no cover - compiled
+    """``np.minimum`` of two floats (a nan propagates)."""
+    if a != a:
+        return a
+    return a if a <= b else b
+
+
+@_inline
+def _maximum(a: float, b: float) -> float:  # pragma: no cover - compiled
+    """``np.maximum`` of two floats (a nan propagates)."""
+    if a != a:
+        return a
+    return a if a >= b else b
+
+
+@_inline
+def _clip(x: float, lo: float, hi: float) -> float:  # pragma: no cover - compiled
+    """``np.clip`` of a float: ``x > lo ? x : lo``, then ``y < hi ? y : hi`` (a nan
+    propagates), numpy's own rule (on a tie it takes the bound, a signed zero's sign)."""
+    if x != x:
+        return x
+    y = x if x > lo else lo
+    if y != y:
+        return y
+    return y if y < hi else hi
+
+
+@_inline
+def _sign(x: float) -> float:  # pragma: no cover - compiled
+    """``np.sign`` of a float (``0.0`` for either zero, nan for nan)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    if x == 0.0:
+        return 0.0
+    return x
+
+
+@_jit
+def velocity_profiles(
+    v0: float,
+    w0: float,
+    commands: Any,
+    n_hold: int,
+    steps: int,
+    step: float,
+    braking: float,
+    max_accel: float,
+    max_yaw_accel: float,
+) -> tuple[Any, Any]:  # pragma: no cover - compiled
+    """The ramps of :func:`~hinav.nav.safety.rollouts.velocity_profiles` (before the
+    yaw-rate limit at each speed).
+
+    Args:
+        v0: Start speed [m/s] (saturated).
+        w0: Start yaw rate [rad/s] (saturated).
+        commands: ``(K, 2)`` saturated commands (v [m/s], omega [rad/s]).
+        n_hold: Samples the command is held ``H`` (then the drive brakes).
+        steps: Samples after the start ``N``.
+        step: Sample step [s].
+        braking: Deceleration limit [m/s^2].
+        max_accel: Acceleration limit [m/s^2].
+        max_yaw_accel: Yaw-acceleration limit [rad/s^2].
+
+    Returns:
+        ``(K, N + 1)`` speeds [m/s] and ``(K, N + 1)`` yaw rates [rad/s].
+    """
+    k = commands.shape[0]
+    v = np.empty((k, steps + 1))
+    w = np.empty((k, steps + 1))
+    sign_v0 = _sign(v0)
+    abs_v0 = abs(v0)
+    side_v0 = math.copysign(1.0, v0)
+    for i in range(k):
+        tv = commands[i, 0]
+        tw = commands[i, 1]
+        sign_tv = _sign(tv)
+        abs_tv = abs(tv)
+        same_side = sign_tv * sign_v0 >= 0
+        t_zero = 0.0 if same_side else abs_v0 / braking
+        speeding_up = same_side and abs_tv > abs_v0
+        for j in range(n_hold + 1):
+            t = step * j
+            if speeding_up:
+                vj = v0 + sign_tv * _minimum(abs_tv - abs_v0, max_accel * t)
+            elif same_side:
+                vj = v0 + _clip(tv - v0, -braking * t, braking * t)
+            elif t < t_zero:
+                vj = side_v0 * _maximum(abs_v0 - braking * t, 0.0)
+            else:
+                vj = sign_tv * _minimum(abs_tv, max_accel * _maximum(t - t_zero, 0.0))
+            v[i, j] = vj
+            w[i, j] = w0 + _clip(tw - w0, -max_yaw_accel * t, max_yaw_accel * t)
+        v_end = v[i, n_hold]
+        w_end = w[i, n_hold]
+        sign_v = _sign(v_end)
+        sign_w = _sign(w_end)
+        for j in range(1, steps - n_hold + 1):
+            tb = step * j
+            v[i, n_hold + j] = sign_v * _maximum(abs(v_end) - braking * tb, 0.0)
+            w[i, n_hold + j] = sign_w * _maximum(abs(w_end) - max_yaw_accel * tb, 0.0)
+    return v, w
+
+
+@_jit
+def heading_yaw_rates(
+    yaw0: float,
+    w0: float,
+    target: Any,
+    w_max: Any,
+    n_hold: int,
+    step: float,
+    max_yaw_accel: float,
+    max_yaw_rate: float,
+) -> tuple[Any, Any]:  # pragma: no cover - compiled
+    """The yaw-rate loop of :func:`~hinav.nav.safety.rollouts.heading_rollouts`.
+
+    Args:
+        yaw0: Start yaw [rad].
+        w0: Start yaw rate [rad/s].
+        target: ``(K,)`` world headings [rad].
+        w_max: ``(K, N + 1)`` yaw-rate limits at each sample [rad/s].
+        n_hold: Steps steered towards the heading (then the command is 0).
+        step: Sample step [s].
+        max_yaw_accel: Yaw-acceleration limit [rad/s^2].
+        max_yaw_rate: Yaw-rate limit [rad/s].
+
+    Returns:
+        ``(K, N + 1)`` yaw rates [rad/s] and ``(K,)`` the first commanded yaw rates.
+    """
+    k = target.shape[0]
+    steps = w_max.shape[1] - 1
+    w = np.empty((k, steps + 1))
+    first = np.zeros(k)
+    dw = max_yaw_accel * step
+    two_accel = 2.0 * max_yaw_accel
+    two_pi = 2.0 * math.pi
+    for i in range(k):
+        yaw = yaw0
+        w[i, 0] = w0
+        for j in range(steps):
+            if j < n_hold:
+                e = math.pi - (math.pi - (target[i] - yaw)) % two_pi
+                mag = _minimum(math.sqrt(two_accel * abs(e)), abs(e) / step)
+                cmd = _sign(e) * _minimum(max_yaw_rate, mag)
+                if j == 0:
+                    first[i] = cmd
+            else:
+                cmd = 0.0
+            wj = w[i, j]
+            nxt = _clip(wj + _clip(cmd - wj, -dw, dw), -w_max[i, j + 1], w_max[i, j + 1])
+            yaw = yaw + 0.5 * (wj + nxt) * step
+            w[i, j + 1] = nxt
+    return w, first
+
+
+@_jit
+def disc_clearance(poses: Any, points: Any, radius: float) -> Any:  # pragma: no cover
+    """:func:`~hinav.core.collision.points_clearance` of a disc footprint: ``(N,)``
+    clearances [m] of poses ``(N, 3)`` from points ``(P, 2)`` (``P > 0``)."""
+    n = poses.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        x = poses[i, 0]
+        y = poses[i, 1]
+        best = math.inf
+        for p in range(points.shape[0]):
+            dx = x - points[p, 0]
+            dy = y - points[p, 1]
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best = d2
+        out[i] = _maximum(math.sqrt(best) - radius, 0.0)
+    return out
+
+
+@_jit
+def disc_moving_clearance(
+    poses: Any, times: Any, points: Any, velocities: Any, radius: float
+) -> Any:  # pragma: no cover - compiled
+    """:func:`~hinav.nav.safety.rollouts.moving_clearance` of a disc footprint:
+    ``(K, N + 1)`` clearances [m] of poses ``(K, N + 1, 3)`` at ``times`` ``(N + 1,)`` [s]
+    from points ``(M, 2)`` [m] moving at ``velocities`` ``(M, 2)`` [m/s] (``M > 0``)."""
+    k = poses.shape[0]
+    n = poses.shape[1]
+    m = points.shape[0]
+    out = np.empty((k, n))
+    mx = np.empty(m)
+    my = np.empty(m)
+    for j in range(n):
+        t = times[j]
+        for p in range(m):
+            mx[p] = points[p, 0] + t * velocities[p, 0]
+            my[p] = points[p, 1] + t * velocities[p, 1]
+        for i in range(k):
+            x = poses[i, j, 0]
+            y = poses[i, j, 1]
+            best = math.inf
+            for p in range(m):
+                dx = x - mx[p]
+                dy = y - my[p]
+                d2 = dx * dx + dy * dy
+                if d2 < best:
+                    best = d2
+            out[i, j] = _maximum(math.sqrt(best) - radius, 0.0)
+    return out
+
+
+__all__ = [
+    "disc_clearance",
+    "disc_moving_clearance",
+    "heading_yaw_rates",
+    "velocity_profiles",
+]

@@ -1,0 +1,127 @@
+"""The safety layer's compiled kernels against the numpy code they replace (the reference).
+
+Random robots (unicycle and bicycle limits), start velocities on either side of zero
+(and exactly zero), commands that are scaled copies of one another (so signed zeros
+occur, as in the guard's candidates), scenes of points and movers, disc footprints. The
+two implementations must agree exactly: the goldens replay the layer bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hinav.core.collision import points_clearance
+from hinav.core.models import Bicycle, Footprint, RobotLimits, Unicycle
+from hinav.nav.safety import heading_rollouts, moving_clearance, velocity_profiles
+from hinav.nav.safety.compiled import kernels, warm_up
+from hinav.nav.safety.rollouts import static_clearance
+from hinav.planning import backend
+
+pytest.importorskip("numba")
+
+
+def _model(rng: np.random.Generator) -> Unicycle:
+    limits = RobotLimits(
+        max_speed=float(rng.uniform(0.2, 1.5)),
+        min_speed=float(rng.choice([0.0, -0.3])),
+        max_yaw_rate=float(rng.uniform(0.5, 2.5)),
+        max_accel=float(rng.uniform(0.2, 2.0)),
+        max_decel=float(rng.uniform(0.3, 3.0)) if rng.random() < 0.5 else None,
+        max_yaw_accel=float(rng.uniform(0.5, 4.0)),
+    )
+    if rng.random() < 0.3:
+        return Bicycle(limits=limits, wheelbase=0.3, max_steer=0.6)
+    return Unicycle(limits=limits)
+
+
+def _velocity(rng: np.random.Generator) -> np.ndarray:
+    v = rng.uniform([-0.5, -2.0], [1.5, 2.0])
+    if rng.random() < 0.3:
+        v[rng.integers(0, 2)] = 0.0
+    return v
+
+
+def _commands(rng: np.random.Generator) -> np.ndarray:
+    command = rng.uniform([-0.5, -2.5], [1.5, 2.5])
+    if rng.random() < 0.2:
+        command[1] = 0.0
+    scales = np.linspace(1.0, 0.0, int(rng.integers(2, 13)))
+    extra = rng.uniform([-0.5, -2.5], [1.5, 2.5], (int(rng.integers(0, 6)), 2))
+    return np.vstack([scales[:, None] * command[None, :], [[0.0, command[1]]], extra])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_velocity_profiles_compiled_match_numpy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        model, velocity, commands = _model(rng), _velocity(rng), _commands(rng)
+        step = float(rng.choice([0.02, 0.05, 0.1]))
+        steps = int(rng.integers(1, 120))
+        hold = float(rng.choice([0.0, 0.2, 0.35, rng.uniform(0.0, 6.0)]))
+        args = dict(hold=hold, step=step, steps=steps)
+        with backend.use_compiled(False):
+            expected = velocity_profiles(model, velocity, commands, **args)
+        got = velocity_profiles(model, velocity, commands, **args)
+        np.testing.assert_array_equal(got, expected)
+        assert np.array_equal(np.signbit(got), np.signbit(expected))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_heading_rollouts_compiled_match_numpy(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(20):
+        model, velocity = _model(rng), _velocity(rng)
+        pose = rng.uniform([-5.0, -5.0, -4.0], [5.0, 5.0, 4.0])
+        k = int(rng.integers(1, 20))
+        speeds = rng.uniform(-0.3, 1.0, k)
+        headings = pose[2] + rng.uniform(-4.0, 4.0, k)
+        headings[0] = pose[2]  # no heading error: a zero command
+        args = dict(hold=float(rng.uniform(0.0, 5.0)), step=0.05, steps=int(rng.integers(1, 130)))
+        with backend.use_compiled(False):
+            expected = heading_rollouts(model, pose, velocity, speeds, headings, **args)
+        got = heading_rollouts(model, pose, velocity, speeds, headings, **args)
+        for a, b in zip(got, expected, strict=True):
+            np.testing.assert_array_equal(a, b)
+            assert np.array_equal(np.signbit(a), np.signbit(b))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_disc_clearances_compiled_match_numpy(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    for trial in range(20):
+        footprint = Footprint.circle(float(rng.uniform(0.05, 0.5)))
+        k, n = int(rng.integers(1, 18)), int(rng.integers(1, 60))
+        poses = rng.uniform([-3.0, -3.0, -4.0], [3.0, 3.0, 4.0], (k, n, 3))
+        points = rng.uniform(-3.0, 3.0, (0 if trial == 0 else int(rng.integers(1, 300)), 2))
+        if len(points) > 3:
+            points[1] = points[0]  # a duplicate: ties
+            points[2] = poses[0, 0, :2]  # a point at a pose
+        times = 0.05 * np.arange(n)
+        velocities = rng.uniform(-1.5, 1.5, points.shape)
+        expected_static = points_clearance(footprint, poses, points)
+        np.testing.assert_array_equal(static_clearance(footprint, poses, points), expected_static)
+        np.testing.assert_array_equal(
+            static_clearance(footprint, poses[0, 0], points), expected_static[0, 0]
+        )
+        with backend.use_compiled(False):
+            expected = moving_clearance(footprint, poses, times, points, velocities)
+        got = moving_clearance(footprint, poses, times, points, velocities)
+        np.testing.assert_array_equal(got, expected)
+
+
+def test_polygon_footprints_stay_on_numpy() -> None:
+    footprint = Footprint.rectangle(0.4, 0.3)
+    rng = np.random.default_rng(7)
+    poses = rng.uniform([-2.0, -2.0, -3.0], [2.0, 2.0, 3.0], (5, 9, 3))
+    points = rng.uniform(-2.0, 2.0, (40, 2))
+    np.testing.assert_array_equal(
+        static_clearance(footprint, poses, points), points_clearance(footprint, poses, points)
+    )
+
+
+def test_the_kernels_follow_the_compiled_switch() -> None:
+    assert warm_up() is True and kernels() is not None
+    with backend.use_compiled(False):
+        assert kernels() is None
+        assert warm_up() is False
