@@ -12,13 +12,32 @@ import numpy as np
 import pytest
 
 from hinav.core.collision import points_clearance
+from hinav.core.lidar import Scan
 from hinav.core.models import Bicycle, Footprint, RobotLimits, Unicycle
-from hinav.nav.safety import heading_rollouts, moving_clearance, velocity_profiles
+from hinav.core.observation import Observation
+from hinav.nav.safety import SafetyConfig, heading_rollouts, moving_clearance, velocity_profiles
 from hinav.nav.safety.compiled import kernels, warm_up
+from hinav.nav.safety.obstacles import ScanPoints, static_points
 from hinav.nav.safety.rollouts import static_clearance
 from hinav.planning import backend
 
 pytest.importorskip("numba")
+
+
+def _scan(rng: np.random.Generator, hits: np.ndarray, pose: np.ndarray) -> Scan:
+    """A scan with returns at the world ``hits`` (N, 2) seen from ``pose``, some invalid."""
+    d = hits - pose[:2]
+    ranges = np.hypot(d[:, 0], d[:, 1])
+    if rng.random() < 0.3 and len(ranges) > 4:
+        ranges[:: int(rng.integers(2, 5))] = np.nan
+    return Scan(
+        time=0.0,
+        pose=pose,
+        sensor_pose=pose,
+        angles=np.arctan2(d[:, 1], d[:, 0]) - pose[2],
+        ranges=ranges,
+        range_max=5.0,
+    )
 
 
 def _model(rng: np.random.Generator) -> Unicycle:
@@ -125,3 +144,29 @@ def test_the_kernels_follow_the_compiled_switch() -> None:
     with backend.use_compiled(False):
         assert kernels() is None
         assert warm_up() is False
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_scan_points_compiled_match_static_points(seed: int) -> None:
+    rng = np.random.default_rng(300 + seed)
+    for trial in range(15):
+        pose = np.array([*rng.uniform(-1.0, 1.0, 2), rng.uniform(-3.0, 3.0)])
+        count = 0 if trial == 0 else int(rng.integers(1, 400))
+        hits = rng.uniform(-3.0, 3.0, (count, 2))
+        if count > 10:  # clusters, exact duplicates and points on the radius's edge
+            hits[: count // 2] = hits[0] + rng.normal(0.0, 0.05, (count // 2, 2))
+            hits[1] = hits[2]
+            hits[3] = hits[4] + np.array([0.15, 0.0])
+        config = SafetyConfig(
+            neighbor_radius=float(rng.choice([0.05, 0.15, 0.4])),
+            min_neighbors=int(rng.choice([0, 1, 2, 4])),
+        )
+        scan = _scan(rng, hits, pose)
+        obs = Observation(time=0.0, pose=pose, velocity=np.zeros(2), scan=scan)
+        points = ScanPoints(obs, config)
+        for reach in rng.uniform(0.2, 4.0, 3):
+            expected = static_points(obs, float(reach), config)
+            got = points.within(float(reach))
+            np.testing.assert_array_equal(got, expected)
+            with backend.use_compiled(False):
+                np.testing.assert_array_equal(ScanPoints(obs, config).within(reach), expected)

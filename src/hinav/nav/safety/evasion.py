@@ -20,13 +20,14 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from hinav._types import FloatArray
+from hinav._types import BoolArray, FloatArray
 from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Path
 from hinav.interfaces.movers import MovingObstacles
+from hinav.nav.safety.compiled import kernels
 from hinav.nav.safety.config import MAX_ROLLOUT_STEPS, SafetyAction, SafetyConfig, SafetyVerdict
-from hinav.nav.safety.obstacles import moving_points, static_points
+from hinav.nav.safety.obstacles import ScanPoints, moving_points
 from hinav.nav.safety.rollouts import (
     RolloutGrid,
     heading_rollouts,
@@ -77,15 +78,40 @@ class Evasion:
         """``(E, 2)`` escapes: speed [m/s], heading relative to the robot's [rad]."""
         self._last_escape: tuple[float, float] | None = None  # (speed, world heading) sent
         self._stick = round(config.evade_stick / self.step)
-        self._path_tree = (
-            cKDTree(global_path.resample(0.05).points)
-            if config.evade_corridor > 0 and global_path.length > 0
-            else None
+        corridor = config.evade_corridor > 0 and global_path.length > 0
+        self._path_points = np.ascontiguousarray(
+            global_path.resample(0.05).points if corridor else np.zeros((0, 2)), dtype=float
         )
+        self._path_tree = cKDTree(self._path_points) if corridor else None
         r_c = footprint.circumscribed_radius
         self.evade_reach = (
             r_c + grid.speed * (config.evade_horizon + grid.stop_time) + grid.margin + 0.05
         )
+
+    def _off_corridor(self, pose: FloatArray, rollouts: FloatArray) -> BoolArray:
+        """Whether each sample of ``rollouts`` ``(K, N + 1, 3)`` (starting at ``pose``) is
+        farther from the global path than ``evade_corridor`` and than the robot is now
+        (plus 5 cm): ``(K, N + 1)``.
+
+        Only distances up to that limit matter, so the compiled kernel measures them from
+        the path's points that a sample within the limit can be nearest to (those within
+        the farthest sample's reach plus the limit of the robot): the same answer.
+        """
+        tree = self._path_tree
+        assert tree is not None
+        corridor = self.config.evade_corridor
+        xy = rollouts[..., :2].reshape(-1, 2)
+        compiled = kernels()
+        if compiled is None:
+            d_path = np.asarray(tree.query(xy)[0]).reshape(rollouts.shape[:2])
+            return np.asarray(d_path > max(corridor, float(d_path[0, 0]) + 0.05))
+        limit = max(corridor, float(tree.query(pose[:2])[0]) + 0.05)
+        travel = float(np.max(np.hypot(xy[:, 0] - pose[0], xy[:, 1] - pose[1])))
+        path = self._path_points
+        near = path[np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1]) <= travel + limit + 1e-6]
+        flat = np.ascontiguousarray(rollouts.reshape(-1, 3))
+        d_near = np.asarray(compiled.disc_clearance(flat, near, 0.0))
+        return np.asarray(d_near.reshape(rollouts.shape[:2]) > limit)
 
     def consult(
         self,
@@ -96,6 +122,7 @@ class Evasion:
         *,
         slowing: bool,
         drive_share: float,
+        scan_points: ScanPoints | None = None,
     ) -> SafetyVerdict | None:
         """The escape to send instead of the guarded ``command`` ``(2,)``, or ``None``.
 
@@ -103,12 +130,14 @@ class Evasion:
         sent again. The escapes are looked at only when evasion is on, there are moving
         obstacles, and the robot is ``slowing`` (see :class:`~hinav.nav.safety.guard.
         Guarded`) or evaded last cycle; ``need`` [m] is the guard's clearance to keep,
-        ``drive_share`` [-] the share of the odometry the body was seen to move.
+        ``drive_share`` [-] the share of the odometry the body was seen to move;
+        ``scan_points`` the cycle's scan points (shared with the guard).
         """
         previous_escape, self._last_escape = self._last_escape, None
         evading = previous_escape is not None
         if self.config.evade and movers is not None and (slowing or evading):
-            return self._evade(obs, movers, need, command, drive_share, previous_escape)
+            points = scan_points if scan_points is not None else ScanPoints(obs, self.config)
+            return self._evade(obs, movers, need, command, drive_share, previous_escape, points)
         return None
 
     def _evade(
@@ -118,7 +147,8 @@ class Evasion:
         need: float,
         command: FloatArray,
         drive_share: float,
-        previous_escape: tuple[float, float] | None = None,
+        previous_escape: tuple[float, float] | None,
+        scan_points: ScanPoints,
     ) -> SafetyVerdict | None:
         """An escape command when a moving obstacle would reach the robot at rest.
 
@@ -153,7 +183,7 @@ class Evasion:
             return None
         pose = np.asarray(obs.pose, dtype=float)
         velocity = np.asarray(obs.velocity, dtype=float)
-        static = static_points(obs, self.evade_reach, self.config)
+        static = scan_points.within(self.evade_reach)
         if len(static):  # the movers' own returns: theirs is a moving obstacle's clearance
             d, _ = cKDTree(moving).query(static, k=1, distance_upper_bound=0.05)
             fixed_static, static = static, static[~np.isfinite(d)]
@@ -216,15 +246,7 @@ class Evasion:
         first, contact = merit(clear, need)
         hit = merit(nominal, 0.0)[1]  # contact as predicted, without the spread
         if self._path_tree is not None:  # leaving the corridor counts as a margin violation
-            # (each rollout starts at the pose): only distances up to the limit matter, so
-            # the search stops there; a point beyond it comes back as inf (still "out")
-            limit = max(
-                self.config.evade_corridor, float(self._path_tree.query(pose[:2])[0]) + 0.05
-            )
-            d_path = self._path_tree.query(
-                rollouts[..., :2].reshape(-1, 2), distance_upper_bound=limit * (1.0 + 1e-12) + 1e-12
-            )[0]
-            out = np.asarray(d_path).reshape(rollouts.shape[:2]) > limit
+            out = self._off_corridor(pose, rollouts)
             first = np.minimum(first, np.where(np.any(out, axis=1), np.argmax(out, axis=1), never))
         held_first, held_contact = merit(held_clear, need)
         held_hit = merit(held_nominal, 0.0)[1]

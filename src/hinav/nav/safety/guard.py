@@ -37,7 +37,7 @@ from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.nav.safety.config import SafetyAction, SafetyConfig, SafetyVerdict
-from hinav.nav.safety.obstacles import moving_points, static_points
+from hinav.nav.safety.obstacles import ScanPoints, moving_points
 from hinav.nav.safety.rollouts import (
     RolloutGrid,
     moving_clearance,
@@ -93,9 +93,14 @@ class CommandGuard:
         """[m/s] A command this slow is as good as standing still: the evasion is consulted."""
 
     def check(
-        self, obs: Observation, command: FloatArray, movers: MovingObstacles | None
+        self,
+        obs: Observation,
+        command: FloatArray,
+        movers: MovingObstacles | None,
+        scan_points: ScanPoints | None = None,
     ) -> Guarded:
-        """The verdict on a finite ``command`` ``(2,)`` against the scan and ``movers``."""
+        """The verdict on a finite ``command`` ``(2,)`` against the scan and ``movers``
+        (``scan_points``: the cycle's scan points, shared with the evasion)."""
         cfg = self.config
         grid = self.grid
         scan = obs.scan
@@ -106,7 +111,8 @@ class CommandGuard:
         )
         cap = cfg.stale_scale if stale else 1.0
         cap_reason = "stale_scan"
-        static = static_points(obs, grid.reach, cfg)
+        scan_points = scan_points if scan_points is not None else ScanPoints(obs, cfg)
+        static = scan_points.within(grid.reach)
         moving, velocities = moving_points(movers, obs, grid.reach, float(grid.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
         speed = abs(float(command[0]))

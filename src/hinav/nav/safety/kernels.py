@@ -179,6 +179,48 @@ def heading_yaw_rates(
 
 
 @_jit
+def crowded(xs: Any, ys: Any, radius: float, count: int) -> Any:  # pragma: no cover - compiled
+    """Whether each point has at least ``count`` points (itself included) within
+    ``radius`` [m]: the KD-tree test of :func:`~hinav.nav.safety.obstacles.static_points`
+    (its ``count``-th nearest distance at most ``radius``).
+
+    Args:
+        xs: ``(P,)`` x [m], sorted ascending.
+        ys: ``(P,)`` y [m] in the same order.
+        radius: Neighbour radius [m].
+        count: Points needed, itself included.
+
+    Returns:
+        ``(P,)`` in the sorted order.
+    """
+    n = xs.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    # a point farther along x than this cannot be within the radius (slack for round-off:
+    # the candidates are still measured exactly)
+    reach = radius * (1.0 + 1e-9) + 1e-12
+    for i in range(n):
+        x = xs[i]
+        y = ys[i]
+        found = 0
+        j = i
+        while j >= 0 and x - xs[j] <= reach and found < count:
+            dx = x - xs[j]
+            dy = y - ys[j]
+            if math.sqrt(dx * dx + dy * dy) <= radius:
+                found += 1
+            j -= 1
+        j = i + 1
+        while j < n and xs[j] - x <= reach and found < count:
+            dx = x - xs[j]
+            dy = y - ys[j]
+            if math.sqrt(dx * dx + dy * dy) <= radius:
+                found += 1
+            j += 1
+        out[i] = found >= count
+    return out
+
+
+@_jit
 def disc_clearance(poses: Any, points: Any, radius: float) -> Any:  # pragma: no cover
     """:func:`~hinav.core.collision.points_clearance` of a disc footprint: ``(N,)``
     clearances [m] of poses ``(N, 3)`` from points ``(P, 2)`` (``P > 0``)."""
@@ -231,6 +273,7 @@ def disc_moving_clearance(
 
 
 __all__ = [
+    "crowded",
     "disc_clearance",
     "disc_moving_clearance",
     "heading_yaw_rates",

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+from types import ModuleType
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -22,6 +23,7 @@ from scipy.spatial import cKDTree
 from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
+from hinav.nav.safety.compiled import kernels
 from hinav.nav.safety.config import SafetyConfig
 from hinav.planning.tracking import MovingObstacleTracker
 
@@ -46,6 +48,64 @@ def static_points(obs: Observation, reach: float, config: SafetyConfig) -> Float
         keep = np.asarray(dist).reshape(len(near), k)[:, -1] <= cfg.neighbor_radius
         near, d = near[keep], d[keep]
     return np.asarray(near[d <= reach], dtype=float)
+
+
+class ScanPoints:
+    """The scan's points of one cycle, read once, and :func:`static_points` at any reach.
+
+    The world-frame points and their distances to the robot are computed once per cycle;
+    each reach asked for is filtered once (on the compiled kernel when it is in use: a
+    sweep along x instead of a KD-tree, the same points in the same order).
+
+    Args:
+        obs: The cycle's observation.
+        config: ``neighbor_radius`` and ``min_neighbors``.
+    """
+
+    def __init__(self, obs: Observation, config: SafetyConfig) -> None:
+        self.obs = obs
+        self.config = config
+        self._points: FloatArray | None = None
+        self._distance: FloatArray = np.zeros(0)
+        self._within: dict[float, FloatArray] = {}
+
+    def within(self, reach: float) -> FloatArray:
+        """:func:`static_points` ``(P, 2)`` [m] within ``reach`` [m] of the robot."""
+        if reach in self._within:
+            return self._within[reach]
+        compiled = kernels()
+        if compiled is None:
+            out = static_points(self.obs, reach, self.config)
+        else:
+            out = self._filter(compiled, reach)
+        self._within[reach] = out
+        return out
+
+    def _filter(self, compiled: ModuleType, reach: float) -> FloatArray:
+        pts, d = self._points, self._distance
+        if pts is None:
+            with np.errstate(invalid="ignore"):
+                pts = self.obs.scan.points()
+            pts = pts[np.all(np.isfinite(pts), axis=1)]
+            pose = self.obs.pose
+            d = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
+            self._points, self._distance = pts, d
+        if not len(pts):
+            return pts
+        cfg = self.config
+        inside = d <= reach + cfg.neighbor_radius
+        near, d = pts[inside], d[inside]
+        if cfg.min_neighbors > 0 and len(near):
+            k = cfg.min_neighbors + 1
+            if len(near) < k:
+                return np.zeros((0, 2))
+            order = np.argsort(near[:, 0], kind="stable")
+            xs = np.ascontiguousarray(near[order, 0])
+            ys = np.ascontiguousarray(near[order, 1])
+            keep = np.empty(len(near), dtype=bool)
+            keep[order] = compiled.crowded(xs, ys, float(cfg.neighbor_radius), k)
+            near, d = near[keep], d[keep]
+        return np.asarray(near[d <= reach], dtype=float)
 
 
 def moving_points(
@@ -107,4 +167,4 @@ class MoverSource:
         return own
 
 
-__all__ = ["MoverSource", "moving_points", "static_points"]
+__all__ = ["MoverSource", "ScanPoints", "moving_points", "static_points"]
