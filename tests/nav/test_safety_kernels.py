@@ -13,13 +13,23 @@ import pytest
 
 from hinav.core.collision import points_clearance
 from hinav.core.lidar import Scan
-from hinav.core.models import Bicycle, Footprint, RobotLimits, Unicycle
+from hinav.core.models import Bicycle, Footprint, Robot, RobotLimits, Unicycle
 from hinav.core.observation import Observation
-from hinav.nav.safety import SafetyConfig, heading_rollouts, moving_clearance, velocity_profiles
+from hinav.core.path import Path
+from hinav.interfaces.types import StackContext
+from hinav.nav.safety import (
+    SafetyConfig,
+    SafetyLayer,
+    heading_rollouts,
+    moving_clearance,
+    velocity_profiles,
+)
 from hinav.nav.safety.compiled import kernels, warm_up
-from hinav.nav.safety.obstacles import ScanPoints, static_points
+from hinav.nav.safety.monitor import _mean3
+from hinav.nav.safety.obstacles import MoverPoints, ScanPoints, moving_points, static_points
 from hinav.nav.safety.rollouts import static_clearance
 from hinav.planning import backend
+from hinav.planning.tracking import Track
 
 pytest.importorskip("numba")
 
@@ -170,3 +180,81 @@ def test_scan_points_compiled_match_static_points(seed: int) -> None:
             np.testing.assert_array_equal(got, expected)
             with backend.use_compiled(False):
                 np.testing.assert_array_equal(ScanPoints(obs, config).within(reach), expected)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_corridor_test_compiled_matches_numpy(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    robot = Robot(model=Unicycle(), footprint=Footprint.circle(0.15))
+    for _ in range(10):
+        waypoints = np.cumsum(rng.uniform(-2.0, 2.0, (int(rng.integers(2, 8)), 2)), axis=0)
+        context = StackContext(
+            robot=robot,
+            global_path=Path(waypoints),
+            goal=waypoints[-1],
+            control_period=0.1,
+        )
+        layer = SafetyLayer(SafetyConfig(evade_corridor=float(rng.uniform(0.2, 1.5))), context)
+        start = waypoints[0] + rng.normal(0.0, 1.0, 2)
+        pose = np.array([*start, rng.uniform(-3.0, 3.0)])
+        rollouts, _ = heading_rollouts(
+            robot.model,
+            pose,
+            np.zeros(2),
+            np.full(12, 1.0),
+            pose[2] + rng.uniform(-3.0, 3.0, 12),
+            hold=4.0,
+            step=0.05,
+            steps=100,
+        )
+        got = layer.evasion._off_corridor(pose, rollouts)
+        with backend.use_compiled(False):
+            expected = layer.evasion._off_corridor(pose, rollouts)
+        np.testing.assert_array_equal(got, expected)
+
+
+def test_the_trail_means_are_numpys() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        scale = 10.0 ** rng.uniform(-3.0, 3.0)
+        entries = [
+            (0.0, rng.normal(0.0, scale, 2), float(rng.normal(0.0, scale))) for _ in range(3)
+        ]
+        x, y, odometer = _mean3(entries)
+        expected = np.mean([p for _, p, _ in entries], axis=0)
+        assert (x, y) == (expected[0], expected[1])
+        assert odometer == float(np.mean([o for _, _, o in entries]))
+
+
+def test_mover_points_match_moving_points() -> None:
+    rng = np.random.default_rng(9)
+    for _ in range(30):
+        tracks = [
+            Track(
+                centroid=np.zeros(2),
+                points=rng.uniform(-4.0, 4.0, (int(rng.integers(1, 12)), 2)),
+                velocity=rng.uniform(-1.5, 1.5, 2),
+                seen_at=float(rng.uniform(0.0, 1.0)),
+            )
+            for _ in range(int(rng.integers(0, 6)))
+        ]
+        movers = _Movers(tracks)
+        pose = np.array([*rng.uniform(-1.0, 1.0, 2), 0.0])
+        obs = Observation(
+            time=1.0, pose=pose, velocity=np.zeros(2), scan=_scan(rng, pose[None, :2] + 1.0, pose)
+        )
+        cached = MoverPoints(movers, obs)
+        for reach, duration in rng.uniform([0.2, 0.0], [3.0, 5.0], (4, 2)):
+            expected = moving_points(movers, obs, float(reach), float(duration))
+            got = cached.within(float(reach), float(duration))
+            for a, b in zip(got, expected, strict=True):
+                np.testing.assert_array_equal(a, b)
+    assert MoverPoints(None, obs).within(1.0, 1.0)[0].shape == (0, 2)
+
+
+class _Movers:
+    def __init__(self, tracks: list[Track]) -> None:
+        self.tracks = tracks
+
+    def moving(self) -> list[Track]:
+        return self.tracks

@@ -27,7 +27,7 @@ from hinav.core.path import Path
 from hinav.interfaces.movers import MovingObstacles
 from hinav.nav.safety.compiled import kernels
 from hinav.nav.safety.config import MAX_ROLLOUT_STEPS, SafetyAction, SafetyConfig, SafetyVerdict
-from hinav.nav.safety.obstacles import ScanPoints, moving_points
+from hinav.nav.safety.obstacles import MoverPoints, ScanPoints
 from hinav.nav.safety.rollouts import (
     RolloutGrid,
     heading_rollouts,
@@ -123,6 +123,7 @@ class Evasion:
         slowing: bool,
         drive_share: float,
         scan_points: ScanPoints | None = None,
+        mover_points: MoverPoints | None = None,
     ) -> SafetyVerdict | None:
         """The escape to send instead of the guarded ``command`` ``(2,)``, or ``None``.
 
@@ -131,24 +132,29 @@ class Evasion:
         obstacles, and the robot is ``slowing`` (see :class:`~hinav.nav.safety.guard.
         Guarded`) or evaded last cycle; ``need`` [m] is the guard's clearance to keep,
         ``drive_share`` [-] the share of the odometry the body was seen to move;
-        ``scan_points`` the cycle's scan points (shared with the guard).
+        ``scan_points``, ``mover_points`` the cycle's points of ``obs`` and ``movers``
+        (shared with the guard).
         """
         previous_escape, self._last_escape = self._last_escape, None
         evading = previous_escape is not None
         if self.config.evade and movers is not None and (slowing or evading):
             points = scan_points if scan_points is not None else ScanPoints(obs, self.config)
-            return self._evade(obs, movers, need, command, drive_share, previous_escape, points)
+            if mover_points is None:
+                mover_points = MoverPoints(movers, obs)
+            return self._evade(
+                obs, need, command, drive_share, previous_escape, points, mover_points
+            )
         return None
 
     def _evade(
         self,
         obs: Observation,
-        movers: MovingObstacles,
         need: float,
         command: FloatArray,
         drive_share: float,
         previous_escape: tuple[float, float] | None,
         scan_points: ScanPoints,
+        mover_points: MoverPoints,
     ) -> SafetyVerdict | None:
         """An escape command when a moving obstacle would reach the robot at rest.
 
@@ -178,7 +184,7 @@ class Evasion:
         may pass behind a person.
         """
         duration = float(self.evade_times[-1])
-        moving, velocities = moving_points(movers, obs, self.evade_reach, duration)
+        moving, velocities = mover_points.within(self.evade_reach, duration)
         if not len(moving):
             return None
         pose = np.asarray(obs.pose, dtype=float)

@@ -37,7 +37,7 @@ from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.nav.safety.config import SafetyAction, SafetyConfig, SafetyVerdict
-from hinav.nav.safety.obstacles import ScanPoints, moving_points
+from hinav.nav.safety.obstacles import MoverPoints, ScanPoints
 from hinav.nav.safety.rollouts import (
     RolloutGrid,
     moving_clearance,
@@ -98,9 +98,11 @@ class CommandGuard:
         command: FloatArray,
         movers: MovingObstacles | None,
         scan_points: ScanPoints | None = None,
+        mover_points: MoverPoints | None = None,
     ) -> Guarded:
         """The verdict on a finite ``command`` ``(2,)`` against the scan and ``movers``
-        (``scan_points``: the cycle's scan points, shared with the evasion)."""
+        (``scan_points``, ``mover_points``: the cycle's points of ``obs`` and ``movers``,
+        shared with the evasion)."""
         cfg = self.config
         grid = self.grid
         scan = obs.scan
@@ -113,12 +115,14 @@ class CommandGuard:
         cap_reason = "stale_scan"
         scan_points = scan_points if scan_points is not None else ScanPoints(obs, cfg)
         static = scan_points.within(grid.reach)
-        moving, velocities = moving_points(movers, obs, grid.reach, float(grid.times[-1]))
+        if mover_points is None:
+            mover_points = MoverPoints(movers, obs)
+        moving, velocities = mover_points.within(grid.reach, float(grid.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
         speed = abs(float(command[0]))
         if cfg.near_moving > 0 and movers is not None and speed > cfg.near_moving_speed:
             r_c = self.footprint.circumscribed_radius
-            close, _ = moving_points(movers, obs, r_c + cfg.near_moving, 0.0)
+            close, _ = mover_points.within(r_c + cfg.near_moving, 0.0)
             near = float(static_clearance(self.footprint, pose, close)) if len(close) else math.inf
             if near < cfg.near_moving and cfg.near_moving_speed / speed < cap:
                 cap = cfg.near_moving_speed / speed

@@ -29,7 +29,7 @@ from hinav.nav.safety.config import Fault, SafetyAction, SafetyConfig, SafetyVer
 from hinav.nav.safety.evasion import Evasion
 from hinav.nav.safety.guard import CommandGuard
 from hinav.nav.safety.monitor import FaultMonitor
-from hinav.nav.safety.obstacles import MoverSource, ScanPoints
+from hinav.nav.safety.obstacles import MoverPoints, MoverSource, ScanPoints
 from hinav.nav.safety.rollouts import RolloutGrid
 
 
@@ -128,8 +128,9 @@ class SafetyLayer:
         if not np.all(np.isfinite(command)):
             return SafetyVerdict(np.zeros(2), SafetyAction.STOP, "invalid_command", math.nan, 0.0)
         movers = self.movers.current(obs)
-        scan_points = ScanPoints(obs, self.config)  # read once, for the guard and the evasion
-        guarded = self.command_guard.check(obs, command, movers, scan_points)
+        # the scan and the movers read once, for the guard and the evasion
+        scan_points, mover_points = ScanPoints(obs, self.config), MoverPoints(movers, obs)
+        guarded = self.command_guard.check(obs, command, movers, scan_points, mover_points)
         escape = self.evasion.consult(
             obs,
             movers,
@@ -138,6 +139,7 @@ class SafetyLayer:
             slowing=guarded.slowing,
             drive_share=self.monitor.drive_share,
             scan_points=scan_points,
+            mover_points=mover_points,
         )
         return guarded.verdict if escape is None else escape
 

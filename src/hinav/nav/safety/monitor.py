@@ -61,6 +61,16 @@ class MonitorState:
     drive_share: float = 1.0  # [-] pose displacement / odometry over the slip window
 
 
+def _mean3(entries: list[tuple[float, FloatArray, float]]) -> tuple[float, float, float]:
+    """The mean x [m], y [m] and odometer [m] of three trail entries ``(t, xy, odometer)``."""
+    (_, a, oa), (_, b, ob), (_, c, oc) = entries
+    return (
+        (float(a[0]) + float(b[0]) + float(c[0])) / 3.0,
+        (float(a[1]) + float(b[1]) + float(c[1])) / 3.0,
+        (oa + ob + oc) / 3.0,
+    )
+
+
 class FaultMonitor:
     """Checks each cycle's observation, the tracker's status and the drive's response.
 
@@ -165,12 +175,13 @@ class FaultMonitor:
         driven = m.odometer - odo0
         if now - t0 >= self.slip_window - 1e-9 and driven >= 0.3 and len(m.trail) >= 6:
             # chord between the means of the first and the last three estimates (noise)
-            first = np.mean([p for _, p, _ in list(m.trail)[:3]], axis=0)
-            last = np.mean([p for _, p, _ in list(m.trail)[-3:]], axis=0)
-            drive_first = float(np.mean([o for _, _, o in list(m.trail)[:3]]))
-            drive_last = float(np.mean([o for _, _, o in list(m.trail)[-3:]]))
+            # (plain floats: the same sums, in numpy's order, as np.mean of the three)
+            head = [m.trail[i] for i in range(3)]
+            tail = [m.trail[i] for i in range(-3, 0)]
+            first_x, first_y, drive_first = _mean3(head)
+            last_x, last_y, drive_last = _mean3(tail)
             driven = drive_last - drive_first
-            moved = float(np.hypot(*(last - first)))
+            moved = float(np.hypot(last_x - first_x, last_y - first_y))
             # how much of the odometry the body really moves (for the escapes' predictions)
             m.drive_share = min(max((moved + SLIP_ALLOWANCE) / driven, 0.3), 1.0)
             if moved + SLIP_ALLOWANCE < cfg.slip_ratio * driven:

@@ -130,6 +130,45 @@ def moving_points(
     return np.vstack(pts), np.vstack(vels)
 
 
+class MoverPoints:
+    """The moving obstacles of one cycle, read once, and :func:`moving_points` at any
+    reach and duration (the same points and velocities, in the same order).
+
+    Args:
+        movers: The moving obstacles (``None``: none).
+        obs: The cycle's observation.
+    """
+
+    def __init__(self, movers: MovingObstacles | None, obs: Observation) -> None:
+        self.movers = movers
+        self.obs = obs
+        self._tracks: list[tuple[FloatArray, FloatArray, float, float]] | None = None
+
+    def within(self, reach: float, duration: float) -> tuple[FloatArray, FloatArray]:
+        """:func:`moving_points`: points ``(M, 2)`` [m] and velocities ``(M, 2)`` [m/s]
+        of the tracks that can come within ``reach`` [m] within ``duration`` [s]."""
+        if self.movers is None:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        if self._tracks is None:
+            obs = self.obs
+            tracks = []
+            for track in self.movers.moving():
+                vel = np.asarray(track.velocity, dtype=float)
+                p = np.asarray(track.points, dtype=float) + vel * max(obs.time - track.seen_at, 0.0)
+                d = np.hypot(p[:, 0] - obs.pose[0], p[:, 1] - obs.pose[1])
+                tracks.append((p, vel, float(np.min(d, initial=np.inf)), float(np.hypot(*vel))))
+            self._tracks = tracks
+        pts = [p for p, _, near, speed in self._tracks if not near > reach + speed * duration]
+        vels = [
+            np.broadcast_to(vel, p.shape)
+            for p, vel, near, speed in self._tracks
+            if not near > reach + speed * duration
+        ]
+        if not pts:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        return np.vstack(pts), np.vstack(vels)
+
+
 class MoverSource:
     """The moving obstacles the safety layer checks: shared, or its own tracker.
 
@@ -167,4 +206,4 @@ class MoverSource:
         return own
 
 
-__all__ = ["MoverSource", "ScanPoints", "moving_points", "static_points"]
+__all__ = ["MoverPoints", "MoverSource", "ScanPoints", "moving_points", "static_points"]
