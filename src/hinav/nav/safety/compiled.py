@@ -46,6 +46,7 @@ def warm_up() -> bool:
         module.velocity_profiles(0.0, 0.0, np.ones((1, 2)), 1, 2, 0.1, 1.0, 1.0, 1.0)
         module.heading_yaw_rates(0.0, 0.0, np.ones(1), np.ones((1, 2)), 1, 0.1, 1.0, 1.0)
         module.disc_clearance(poses[0], points, 0.1)
+        module.beyond(poses[0], points, 0.1)
         module.crowded(np.zeros(2), np.zeros(2), 0.1, 2)
         module.disc_moving_clearance(poses, np.zeros(2), points, points, 0.1)
     return True

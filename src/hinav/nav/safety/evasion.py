@@ -93,9 +93,10 @@ class Evasion:
         farther from the global path than ``evade_corridor`` and than the robot is now
         (plus 5 cm): ``(K, N + 1)``.
 
-        Only distances up to that limit matter, so the compiled kernel measures them from
-        the path's points that a sample within the limit can be nearest to (those within
-        the farthest sample's reach plus the limit of the robot): the same answer.
+        Only whether a distance exceeds that limit matters, so the compiled kernel looks
+        for one path point within the limit, among those a sample within the limit can be
+        nearest to (within the farthest sample's reach plus the limit of the robot): the
+        same answer.
         """
         tree = self._path_tree
         assert tree is not None
@@ -110,8 +111,7 @@ class Evasion:
         path = self._path_points
         near = path[np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1]) <= travel + limit + 1e-6]
         flat = np.ascontiguousarray(rollouts.reshape(-1, 3))
-        d_near = np.asarray(compiled.disc_clearance(flat, near, 0.0))
-        return np.asarray(d_near.reshape(rollouts.shape[:2]) > limit)
+        return np.asarray(compiled.beyond(flat, near, limit)).reshape(rollouts.shape[:2])
 
     def consult(
         self,

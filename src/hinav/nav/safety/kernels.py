@@ -241,6 +241,30 @@ def disc_clearance(poses: Any, points: Any, radius: float) -> Any:  # pragma: no
 
 
 @_jit
+def beyond(poses: Any, points: Any, limit: float) -> Any:  # pragma: no cover - compiled
+    """Whether each pose ``(N, 3)`` is farther than ``limit`` [m] from every point
+    ``(P, 2)``: the KD-tree's nearest distance ``> limit`` (each pose stops at the first
+    point within the limit)."""
+    n = poses.shape[0]
+    out = np.ones(n, dtype=np.bool_)
+    # squared bounds on either side of limit^2 decide without a root; between them the
+    # root is compared as the KD-tree's distance is
+    inner = limit * limit * (1.0 - 1e-9)
+    outer = limit * limit * (1.0 + 1e-9)
+    for i in range(n):
+        x = poses[i, 0]
+        y = poses[i, 1]
+        for p in range(points.shape[0]):
+            dx = x - points[p, 0]
+            dy = y - points[p, 1]
+            d2 = dx * dx + dy * dy
+            if d2 <= inner or (d2 <= outer and math.sqrt(d2) <= limit):
+                out[i] = False
+                break
+    return out
+
+
+@_jit
 def disc_moving_clearance(
     poses: Any, times: Any, points: Any, velocities: Any, radius: float
 ) -> Any:  # pragma: no cover - compiled
@@ -273,6 +297,7 @@ def disc_moving_clearance(
 
 
 __all__ = [
+    "beyond",
     "crowded",
     "disc_clearance",
     "disc_moving_clearance",
