@@ -33,13 +33,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from hinav._types import FloatArray
-from hinav.core.collision import points_clearance
 from hinav.core.models import Footprint, Unicycle
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.nav.safety.config import SafetyAction, SafetyConfig, SafetyVerdict
-from hinav.nav.safety.obstacles import moving_points, static_points
-from hinav.nav.safety.rollouts import RolloutGrid, moving_clearance, stopping_rollouts
+from hinav.nav.safety.obstacles import MoverPoints, ScanPoints
+from hinav.nav.safety.rollouts import (
+    RolloutGrid,
+    moving_clearance,
+    static_clearance,
+    stopping_rollouts,
+)
 
 
 @dataclass(frozen=True)
@@ -89,9 +93,16 @@ class CommandGuard:
         """[m/s] A command this slow is as good as standing still: the evasion is consulted."""
 
     def check(
-        self, obs: Observation, command: FloatArray, movers: MovingObstacles | None
+        self,
+        obs: Observation,
+        command: FloatArray,
+        movers: MovingObstacles | None,
+        scan_points: ScanPoints | None = None,
+        mover_points: MoverPoints | None = None,
     ) -> Guarded:
-        """The verdict on a finite ``command`` ``(2,)`` against the scan and ``movers``."""
+        """The verdict on a finite ``command`` ``(2,)`` against the scan and ``movers``
+        (``scan_points``, ``mover_points``: the cycle's points of ``obs`` and ``movers``,
+        shared with the evasion)."""
         cfg = self.config
         grid = self.grid
         scan = obs.scan
@@ -102,14 +113,17 @@ class CommandGuard:
         )
         cap = cfg.stale_scale if stale else 1.0
         cap_reason = "stale_scan"
-        static = static_points(obs, grid.reach, cfg)
-        moving, velocities = moving_points(movers, obs, grid.reach, float(grid.times[-1]))
+        scan_points = scan_points if scan_points is not None else ScanPoints(obs, cfg)
+        static = scan_points.within(grid.reach)
+        if mover_points is None:
+            mover_points = MoverPoints(movers, obs)
+        moving, velocities = mover_points.within(grid.reach, float(grid.times[-1]))
         pose = np.asarray(obs.pose, dtype=float)
         speed = abs(float(command[0]))
         if cfg.near_moving > 0 and movers is not None and speed > cfg.near_moving_speed:
             r_c = self.footprint.circumscribed_radius
-            close, _ = moving_points(movers, obs, r_c + cfg.near_moving, 0.0)
-            near = float(points_clearance(self.footprint, pose, close)) if len(close) else math.inf
+            close, _ = mover_points.within(r_c + cfg.near_moving, 0.0)
+            near = float(static_clearance(self.footprint, pose, close)) if len(close) else math.inf
             if near < cfg.near_moving and cfg.near_moving_speed / speed < cap:
                 cap = cfg.near_moving_speed / speed
                 cap_reason = "moving_obstacle"
@@ -130,7 +144,7 @@ class CommandGuard:
             step=grid.step,
             steps=grid.steps,
         )
-        clear_static = points_clearance(self.footprint, rollouts, static)
+        clear_static = static_clearance(self.footprint, rollouts, static)
         clear_moving = moving_clearance(self.footprint, rollouts, grid.times, moving, velocities)
         clear = np.minimum(clear_static, clear_moving)
         worst = clear.min(axis=1)

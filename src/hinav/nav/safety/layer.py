@@ -24,11 +24,12 @@ from hinav._types import FloatArray
 from hinav.core.observation import Observation
 from hinav.interfaces.movers import MovingObstacles
 from hinav.interfaces.types import StackContext
+from hinav.nav.safety.compiled import warm_up
 from hinav.nav.safety.config import Fault, SafetyAction, SafetyConfig, SafetyVerdict
 from hinav.nav.safety.evasion import Evasion
 from hinav.nav.safety.guard import CommandGuard
 from hinav.nav.safety.monitor import FaultMonitor
-from hinav.nav.safety.obstacles import MoverSource
+from hinav.nav.safety.obstacles import MoverPoints, MoverSource, ScanPoints
 from hinav.nav.safety.rollouts import RolloutGrid
 
 
@@ -60,6 +61,7 @@ class SafetyLayer:
         self.command_guard = CommandGuard(config, self.model, self.footprint, self.grid, period)
         self.evasion = Evasion(config, self.model, self.footprint, self.grid, context.global_path)
         self.movers = MoverSource(config, movers)
+        warm_up()  # the compiled kernels, once per process: not in the first cycle
         self.reset()
 
     # the stopping rollouts' sampling, for callers that replay them
@@ -126,7 +128,9 @@ class SafetyLayer:
         if not np.all(np.isfinite(command)):
             return SafetyVerdict(np.zeros(2), SafetyAction.STOP, "invalid_command", math.nan, 0.0)
         movers = self.movers.current(obs)
-        guarded = self.command_guard.check(obs, command, movers)
+        # the scan and the movers read once, for the guard and the evasion
+        scan_points, mover_points = ScanPoints(obs, self.config), MoverPoints(movers, obs)
+        guarded = self.command_guard.check(obs, command, movers, scan_points, mover_points)
         escape = self.evasion.consult(
             obs,
             movers,
@@ -134,6 +138,8 @@ class SafetyLayer:
             guarded.verdict.command,
             slowing=guarded.slowing,
             drive_share=self.monitor.drive_share,
+            scan_points=scan_points,
+            mover_points=mover_points,
         )
         return guarded.verdict if escape is None else escape
 
