@@ -119,9 +119,8 @@ class PlannerConfig(Config):
         32,
         le=100_000,
         description="DWA evaluations a replan may run per control cycle; one that needs "
-        "more goes on in the next cycles while the robot slows (search_wait). The default "
-        "keeps a cycle within its 25 ms budget at about 0.6 ms per evaluation (null: the "
-        "whole replan in one cycle, the paper's reading). Deterministic [-].",
+        "more goes on in the next cycles while the robot slows (search_wait); null: the "
+        "whole replan in one cycle, the paper's reading. Deterministic [-].",
     )
     search_cycles: PosInt | None = Field(
         None,
