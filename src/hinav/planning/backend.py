@@ -7,46 +7,25 @@ it, is imported on the first call that needs it, not with ``hinav``; the first c
 machine also compiles the kernels (then cached on disk).
 
 :func:`warm_up` compiles them ahead of the first cycle. Set ``HINAV_COMPILED=0`` in the
-environment, or call :func:`use_compiled` (``False``), to
-run the numpy code.
+environment, or call :func:`use_compiled` (``False``; the switch of every layer's kernels,
+:mod:`hinav.core.compiled`), to run the numpy code.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from types import ModuleType
 
-from hinav.core.compiled import STATE as _state  # one switch for every layer's kernels
-from hinav.core.compiled import warm_up_core
-
-_loaded: list[ModuleType | None] = []
+from hinav.core.compiled import load_kernels, set_compiled, use_compiled, warm_up_core
 
 
 def kernels() -> ModuleType | None:
     """The compiled kernels module, or ``None`` (switched off, or numba is missing)."""
-    if not _state["enabled"]:
-        return None
-    if not _loaded:
-        module: ModuleType | None
-        try:
-            from hinav.planning import kernels as module
-        except ImportError:  # numba is an ordinary dependency; tolerate an install without
-            module = None
-        _loaded.append(module)
-    return _loaded[0]
+    return load_kernels("hinav.planning.kernels")
 
 
 def compiled_enabled() -> bool:
     """Whether the compiled kernels are switched on (and importable)."""
     return kernels() is not None
-
-
-def set_compiled(enabled: bool) -> bool:
-    """Switch the compiled kernels on or off; returns the previous setting."""
-    previous = _state["enabled"]
-    _state["enabled"] = bool(enabled)
-    return previous
 
 
 _WARM = False
@@ -84,16 +63,6 @@ def warm_up() -> bool:
     planner.evaluate(pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2))
     field.distance(np.zeros((1, 2)), exact_below=None)
     return True
-
-
-@contextmanager
-def use_compiled(enabled: bool) -> Iterator[None]:
-    """Run a block with the compiled kernels switched on or off."""
-    previous = set_compiled(enabled)
-    try:
-        yield
-    finally:
-        set_compiled(previous)
 
 
 __all__ = ["compiled_enabled", "kernels", "set_compiled", "use_compiled", "warm_up"]

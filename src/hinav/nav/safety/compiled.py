@@ -1,8 +1,8 @@
 """Which implementation runs the safety layer's inner loops: compiled kernels or numpy.
 
-The compiled kernels (:mod:`hinav.nav.safety.kernels`, numba) follow the same switch as
-the planning layer's (:mod:`hinav.planning.backend`: ``HINAV_COMPILED=0`` or
-:func:`~hinav.planning.backend.use_compiled`); the numpy code beside each call site is the
+The compiled kernels (:mod:`hinav.nav.safety.kernels`, numba) follow the one switch of every
+layer's kernels (:mod:`hinav.core.compiled`: ``HINAV_COMPILED=0`` or
+:func:`~hinav.core.compiled.use_compiled`); the numpy code beside each call site is the
 reference and the fallback, and both give the same floats (the tests compare them). The
 kernels module is imported on first use; :func:`warm_up` compiles (or loads from the disk
 cache) the kernels ahead of the first cycle.
@@ -14,24 +14,14 @@ from types import ModuleType
 
 import numpy as np
 
-from hinav.planning import backend
+from hinav.core.compiled import load_kernels
 
-_loaded: list[ModuleType | None] = []
 _warm: list[bool] = []
 
 
 def kernels() -> ModuleType | None:
     """The compiled kernels module, or ``None`` (switched off, or numba is missing)."""
-    if not backend.compiled_enabled():
-        return None
-    if not _loaded:
-        module: ModuleType | None
-        try:
-            from hinav.nav.safety import kernels as module
-        except ImportError:  # numba is an ordinary dependency; tolerate an install without
-            module = None
-        _loaded.append(module)
-    return _loaded[0]
+    return load_kernels("hinav.nav.safety.kernels")
 
 
 def warm_up() -> bool:
