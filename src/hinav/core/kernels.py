@@ -16,6 +16,34 @@ import numba
 import numpy as np
 
 _jit = numba.njit(cache=True, nogil=True)
+_inline = numba.njit(cache=True, nogil=True, inline="always")
+
+
+@_inline
+def _segment_distance(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> float:  # pragma: no cover - compiled
+    """Distance [m] from ``(px, py)`` to the segment ``a``-``b`` [m], as
+    :func:`hinav.core.geometry.point_segment_distance` forms it."""
+    abx = bx - ax
+    aby = by - ay
+    apx = px - ax
+    apy = py - ay
+    denom = abx * abx + aby * aby
+    t = (apx * abx + apy * aby) / max(denom, 1e-12)
+    t = min(max(t, 0.0), 1.0)
+    dx = px - (ax + t * abx)
+    dy = py - (ay + t * aby)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@_inline
+def _crosses(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> bool:  # pragma: no cover - compiled
+    """Whether the ray from ``(px, py)`` towards +x crosses the edge ``a``-``b`` (the
+    even-odd rule's test)."""
+    return (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay)
 
 
 @_jit
@@ -82,19 +110,10 @@ def disc_clearance(
             ay = starts[e, 1]
             bx = ends[e, 0]
             by = ends[e, 1]
-            abx = bx - ax
-            aby = by - ay
-            apx = x - ax
-            apy = y - ay
-            denom = abx * abx + aby * aby
-            t = (apx * abx + apy * aby) / max(denom, 1e-12)
-            t = min(max(t, 0.0), 1.0)
-            dx = x - (ax + t * abx)
-            dy = y - (ay + t * aby)
-            d = math.sqrt(dx * dx + dy * dy)
+            d = _segment_distance(x, y, ax, ay, bx, by)
             if d < de:
                 de = d
-            if (ay > y) != (by > y) and x < ax + (y - ay) * (bx - ax) / (by - ay):
+            if _crosses(x, y, ax, ay, bx, by):
                 crossings[owner[e]] += 1
         inside = False
         for i in range(n_polygons):
@@ -130,7 +149,7 @@ def cast_polygons(
         ay = starts[e, 1]
         bx = ends[e, 0]
         by = ends[e, 1]
-        if (ay > oy) != (by > oy) and ox < ax + (oy - ay) * (bx - ax) / (by - ay):
+        if _crosses(ox, oy, ax, ay, bx, by):
             crossings[owner[e]] += 1
     for i in range(n_polygons):
         if crossings[i] % 2 == 1:
@@ -138,18 +157,10 @@ def cast_polygons(
     for e in range(n_edges):
         ax = starts[e, 0]
         ay = starts[e, 1]
+        if not _segment_distance(ox, oy, ax, ay, ends[e, 0], ends[e, 1]) <= max_range:
+            continue
         ex = ends[e, 0] - ax
         ey = ends[e, 1] - ay
-        # point_segment_distance(origin, a, b) <= max_range
-        apx = ox - ax
-        apy = oy - ay
-        denom = ex * ex + ey * ey
-        t = (apx * ex + apy * ey) / max(denom, 1e-12)
-        t = min(max(t, 0.0), 1.0)
-        dx = ox - (ax + t * ex)
-        dy = oy - (ay + t * ey)
-        if not math.sqrt(dx * dx + dy * dy) <= max_range:
-            continue
         wx = ax - ox
         wy = ay - oy
         for k in range(directions.shape[0]):
