@@ -459,7 +459,7 @@ class DWAPlanner:
         last_command: FloatArray,
         control: SearchControl | None = None,
     ) -> Search[LocalPathResult]:
-        """:meth:`generate_path` as a resumable search: a generator that yields after each
+        """:meth:`generate_path` as a resumable search: a generator that yields before each
         DWA evaluation and returns the :class:`LocalPathResult`, so a caller can spread
         one generation over several control cycles (see :class:`~hinav.planning.search.
         BudgetedSearch`). Run to its end it returns exactly what :meth:`generate_path` does;

@@ -45,6 +45,7 @@ from hinav._types import FloatArray
 from hinav.core.path import Path
 from hinav.interfaces.types import Mode
 from hinav.planning.risk import ClearanceProfile
+from hinav.planning.search import BudgetedSearch
 
 
 class PlannerState(StrEnum):
@@ -302,8 +303,7 @@ class EpisodeMemory:
         cycle: Cycles planned.
         profile: The clearance profile of the global path ahead, this cycle's.
         profile_key: ``(s, cycle)`` ``profile`` was computed for.
-        search: The pending replan (a :class:`~hinav.planning.search.BudgetedSearch`
-            of an :class:`Attempt`), or ``None``.
+        search: The pending replan, or ``None``.
         search_trace: The pending replan's decision trace, or ``None``.
     """
 
@@ -328,5 +328,5 @@ class EpisodeMemory:
     cycle: int = 0
     profile: ClearanceProfile | None = None
     profile_key: tuple[float, int] | None = None
-    search: Any = None
+    search: BudgetedSearch[Attempt] | None = None
     search_trace: dict[str, Any] | None = None

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hinav.nav.deadlines import STAGES
 from hinav.sim.log import EpisodeLog
 
 METRIC_KEYS = (
@@ -108,7 +109,7 @@ def episode_metrics(
         out["control_ms_p99"] = out["control_ms_overruns"] = None
     over = log.timing.get("deadline_overrun")
     out["deadline_overruns"] = int(np.sum(over > 0)) if over is not None and len(over) else None
-    for stage in ("plan", "track", "safety"):
+    for stage in STAGES:
         col = log.timing.get(f"{stage}_overrun")
         key = f"deadline_overruns_{stage}"
         out[key] = int(np.sum(col > 0)) if col is not None and len(col) else None
