@@ -95,6 +95,38 @@ def _check_exact_below(
             assert np.all(d <= exact + field.error_bound + 1e-12)
 
 
+@pytest.mark.parametrize("cache", ["default", "tiny", "off"])
+def test_the_exact_search_cache_gives_the_kd_trees_floats(
+    cache: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Exact queries answered from the per-cell candidate lists (filled on first use),
+    from a cache that fills up part way (the bucket search takes over) and without one,
+    all bit for bit what the KD-tree answers, on a first and on a repeated query."""
+    from hinav.planning import perception
+
+    if cache == "tiny":
+        monkeypatch.setattr(perception, "CACHE_POINTS", 40)
+    if cache == "off":
+        monkeypatch.setattr(perception, "CACHE_CELLS", 0)
+    rng = np.random.default_rng(23)
+    filled = 0
+    for trial in range(12):
+        view = _scene(rng, with_prior=trial % 4 == 0, points=int(rng.integers(1, 400)))
+        with backend.use_compiled(True):
+            field = _field(view, rng, True)
+            q = _queries(rng, field)
+            first = field.distance(q, exact_below=np.inf)
+            again = field.distance(q[::-1], exact_below=np.inf)[::-1]
+        args = field.kernel_args()  # None: no scan point in the grid (all KD-tree)
+        filled += 0 if args is None else int(args[18][0])
+        if cache == "tiny" and args is not None:
+            assert args[18][0] <= 40
+        exact = view.distance(q)
+        np.testing.assert_array_equal(first, exact)
+        np.testing.assert_array_equal(again, exact)
+    assert (filled > 0) == (cache != "off")
+
+
 def _planner(rng: np.random.Generator, footprint: Footprint) -> DWAPlanner:
     limits = RobotLimits(max_speed=0.5, min_speed=-0.2, max_yaw_rate=1.0, max_accel=0.5)
     robot = Robot(model=Unicycle(limits=limits), footprint=footprint)

@@ -16,8 +16,11 @@ The clearance field is passed as a tuple of arrays and scalars (see
 the grid origin [m], ``1 / resolution`` [1/m], the resolution [m], cells per side, the
 nearest point of every cell (``near_x``, ``near_y`` [m], row-major), whether scan points
 lie outside the grid, the grid's error bound [m], the scan points inside the grid sorted
-by cell with each cell's start offset (a bucket grid for the exact search), and the
-points outside the grid [m].
+by cell with each cell's start offset (a bucket grid for the exact search), the
+points outside the grid [m], and the cache of the exact search: per cell the start
+(``-1``: not yet computed) and length of its candidate points in a pool of positions
+``(pool_x, pool_y)`` [m], with the pool's fill level (a one-element array); a field
+without the cache has empty arrays there.
 """
 
 from __future__ import annotations
@@ -174,24 +177,16 @@ def _grid(x: float, y: float, limit: float, field: Any) -> tuple[float, int]:  #
     return d, 1 if d < limit + bound else 0
 
 
-@_jit
-def _exact(x: float, y: float, field: Any) -> float:  # pragma: no cover - compiled
-    """The exact distance [m] from ``(x, y)`` to the nearest scan point.
-
-    Inside the grid only the buckets within the distance of the cell's nearest point are
-    searched (that point bounds the answer), and the points outside the grid only when
-    they can be nearer than the edge; outside the grid every point is searched.
-    """
-    (ox, oy, inv, res, n, near_x, near_y, has_outside, _, start, bx, by, out_x, out_y) = field
+@_inline
+def _search(x: float, y: float, radius: float, field: Any) -> float:  # pragma: no cover
+    """The exact distance [m] from ``(x, y)`` (inside the grid) to the nearest scan point,
+    given that one lies within ``radius`` [m] of it: the buckets of the cells within that
+    radius are searched, then the points outside the grid when they can be nearer than
+    the grid's edge."""
+    (ox, oy, inv, res, n, _, _, has_outside, _, start, bx, by, out_x, out_y) = field[:14]
     fx = (x - ox) * inv
     fy = (y - oy) * inv
-    if not (fx >= 0.0 and fx < n and fy >= 0.0 and fy < n):
-        return _nearest_brute(x, y, out_x, out_y, _nearest_brute(x, y, bx, by, math.inf))
-    cell = int(fy) * n + int(fx)
-    dx = x - near_x[cell]
-    dy = y - near_y[cell]
-    upper = math.sqrt(dx * dx + dy * dy)
-    r = upper * inv + 1.0  # cells, one of slack for rounding
+    r = radius * inv + 1.0  # cells, one of slack for rounding
     i_lo = max(math.floor(fx - r), 0)
     i_hi = min(math.floor(fx + r), n - 1)
     j_lo = max(math.floor(fy - r), 0)
@@ -214,6 +209,76 @@ def _exact(x: float, y: float, field: Any) -> float:  # pragma: no cover - compi
 
 
 @_jit
+def _candidates(cell: int, field: Any) -> bool:  # pragma: no cover - compiled
+    """Fill the candidate list of ``cell`` in the field's cache: every scan point that
+    can be the nearest one to some position in the cell. The cell's nearest point bounds
+    the answer anywhere in it (within its distance from the centre plus half the cell's
+    diagonal), so a nearest point lies within that bound plus another half diagonal of
+    the centre. Returns ``False`` (nothing cached) when the cache is full."""
+    (ox, oy, inv, res, n, near_x, near_y, has_outside, _, start, bx, by, out_x, out_y) = field[:14]
+    c_start, c_len, pool_x, pool_y, fill = field[14:19]
+    ix = cell % n
+    iy = cell // n
+    cx = ox + (ix + 0.5) * res
+    cy = oy + (iy + 0.5) * res
+    dx = cx - near_x[cell]
+    dy = cy - near_y[cell]
+    radius = math.sqrt(dx * dx + dy * dy) + res * math.sqrt(2.0)
+    radius += 1e-9 * (1.0 + radius)  # slack for rounding
+    r2 = radius * radius
+    k = radius * inv + 1.0
+    i_lo = max(ix - int(k), 0)
+    i_hi = min(ix + int(k), n - 1)
+    j_lo = max(iy - int(k), 0)
+    j_hi = min(iy + int(k), n - 1)
+    at = fill[0]
+    m = at
+    cap = pool_x.shape[0]
+    for j in range(j_lo, j_hi + 1):
+        for c in range(j * n + i_lo, j * n + i_hi + 1):
+            for p in range(start[c], start[c + 1]):
+                ex = cx - bx[p]
+                ey = cy - by[p]
+                if ex * ex + ey * ey <= r2:
+                    if m == cap:
+                        return False
+                    pool_x[m] = bx[p]
+                    pool_y[m] = by[p]
+                    m += 1
+    edge = res * min(min(ix + 0.5, iy + 0.5), min(n - ix - 0.5, n - iy - 0.5))
+    if has_outside and edge <= radius:
+        for p in range(out_x.shape[0]):
+            ex = cx - out_x[p]
+            ey = cy - out_y[p]
+            if ex * ex + ey * ey <= r2:
+                if m == cap:
+                    return False
+                pool_x[m] = out_x[p]
+                pool_y[m] = out_y[p]
+                m += 1
+    c_start[cell] = at
+    c_len[cell] = m - at
+    fill[0] = m
+    return True
+
+
+@_jit
+def _exact(x: float, y: float, field: Any) -> float:  # pragma: no cover - compiled
+    """The exact distance [m] from ``(x, y)`` to the nearest scan point, without the
+    cache: inside the grid the buckets within the distance of the cell's nearest point
+    (that point bounds the answer) are searched, outside it every point."""
+    (ox, oy, inv, _, n, near_x, near_y, _, _, _, bx, by, out_x, out_y) = field[:14]
+    fx = (x - ox) * inv
+    fy = (y - oy) * inv
+    if not (fx >= 0.0 and fx < n and fy >= 0.0 and fy < n):
+        return _nearest_brute(x, y, out_x, out_y, _nearest_brute(x, y, bx, by, math.inf))
+    cell = int(fy) * n + int(fx)
+    dx = x - near_x[cell]
+    dy = y - near_y[cell]
+    return _search(x, y, math.sqrt(dx * dx + dy * dy), field)
+
+
+@_jit
 def field_distance(q: Any, limit: float, field: Any, prior: Any) -> Any:  # pragma: no cover
     """:meth:`ClearanceField.distance` at ``(M, 2)`` positions [m] (``limit``: its
     ``exact_below``, ``inf`` for all exact); ``prior``: ``(M,)`` the prior map's distances
@@ -228,9 +293,32 @@ def field_distance(q: Any, limit: float, field: Any, prior: Any) -> Any:  # prag
         if code:
             todo[n_todo] = i
             n_todo += 1
+    # the exact answers: the nearest of the cell's cached candidates (a cell's first exact
+    # query fills its list, see _candidates), else _exact; both take the smallest
+    # dx * dx + dy * dy over a set holding the nearest point, so both give the same float.
+    # (Written out here: a helper taking the field's arrays costs reference counting.)
+    ox, oy, inv, _, n = field[:5]
+    c_start, c_len, pool_x, pool_y = field[14:18]
+    cached = c_start.shape[0] == n * n  # a field too large for the cache has none
     for t in range(n_todo):
         i = todo[t]
-        out[i] = _exact(q[i, 0], q[i, 1], field)
+        x = q[i, 0]
+        y = q[i, 1]
+        fx = (x - ox) * inv
+        fy = (y - oy) * inv
+        cell = int(fy) * n + int(fx)
+        inside = fx >= 0.0 and fx < n and fy >= 0.0 and fy < n
+        if not (inside and cached and (c_start[cell] >= 0 or _candidates(cell, field))):
+            out[i] = _exact(x, y, field)
+            continue
+        best2 = math.inf
+        for p in range(c_start[cell], c_start[cell] + c_len[cell]):
+            ex = x - pool_x[p]
+            ey = y - pool_y[p]
+            e2 = ex * ex + ey * ey
+            if e2 < best2:
+                best2 = e2
+        out[i] = math.sqrt(best2)
     if prior.shape[0] > 0:
         for i in range(m):
             pd = prior[i]

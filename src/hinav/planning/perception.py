@@ -14,11 +14,11 @@ the cell's centre, so the distance can exceed the true nearest-point distance on
 points are almost equally near; the error is below one cell diagonal (0.07 m at the default
 0.05 m cells) and in practice millimetres. Queries outside the local grid, and those the
 grid puts near the collision threshold (``exact_below``), are answered exactly: by the
-KD-tree in the numpy code, by a search of the cells within the grid answer's radius (the
-grid also buckets its points by cell) in the compiled kernels of
-:mod:`hinav.planning.kernels`; both compute ``sqrt(dx * dx + dy * dy)`` to the nearest
-point, so they agree to the last bit. The prior map's distance field is queried directly
-(bilinear).
+KD-tree in the numpy code; in the compiled kernels of :mod:`hinav.planning.kernels`,
+from a short list of candidate points per cell, found on the cell's first exact query
+(from the grid's buckets of points by cell) and kept with the field. Both compute
+``sqrt(dx * dx + dy * dy)`` to the nearest point, so they agree to the last bit. The prior
+map's distance field is queried directly (bilinear).
 """
 
 from __future__ import annotations
@@ -137,6 +137,31 @@ MAX_FIELD_CELLS = 2000
 answers every query exactly instead)."""
 
 
+CACHE_CELLS = 1_000_000
+"""Largest local grid (cells) whose exact queries are cached per cell (the compiled
+kernels); a larger one searches its buckets on every exact query."""
+
+CACHE_POINTS = 1 << 20
+"""Candidate points the per-cell cache of the exact search holds (16 MiB of positions,
+reserved, touched only as it fills); when full, exact queries search the buckets."""
+
+
+def _exact_cache(n: int) -> tuple[Any, ...]:
+    """The empty cache of the compiled exact search for an ``n x n`` grid (see
+    :mod:`hinav.planning.kernels`): per cell its start (``-1``: not computed) and length
+    in a pool of candidate positions [m], and the pool's fill level."""
+    if n * n > CACHE_CELLS:
+        none = np.empty(0, dtype=np.int64)
+        return (none, none, np.empty(0), np.empty(0), np.zeros(1, dtype=np.int64))
+    return (
+        np.full(n * n, -1, dtype=np.int64),
+        np.zeros(n * n, dtype=np.int64),
+        np.empty(CACHE_POINTS),
+        np.empty(CACHE_POINTS),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
 class ClearanceField:
     """Fast distance-to-nearest-obstacle queries in a square around a centre.
 
@@ -176,6 +201,7 @@ class ClearanceField:
                         *(float(self.origin[0]), float(self.origin[1]), 1.0 / resolution),
                         *(self.resolution, n, built[0], built[1], not bool(np.all(inside))),
                         *(self.error_bound, *built[2:]),
+                        *_exact_cache(n),
                     )
                 else:
                     near = pts[owner[ri, ci].ravel()]
