@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -171,6 +172,35 @@ def test_deadline_miss_is_flagged(factory: Callable[..., BackendBase]) -> None:
     sol = be.solve(state, x_ref, u_ref, prev)
     assert sol.status is SolveStatus.DEADLINE
     assert not sol.ok
+
+
+@pytest.mark.parametrize("factory", [make_casadi_backend, make_osqp_backend])
+def test_a_garbage_collection_inside_a_solve_is_not_a_deadline_miss(
+    factory: Callable[..., BackendBase], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A full collection that lands inside a solve (when depends on what the process
+    allocated before, not on the episode) must not turn the solve into a miss."""
+    import gc
+    import time
+
+    pb = MPCProblem(model=Unicycle(), np_min=6, np_max=6)
+    be = factory(pb, {}, 20.0)
+    state, x_ref, u_ref, prev = arc_reference(6, np.random.default_rng(0))
+    heap = [[i] for i in range(600_000)]  # a slow full collection
+    inner = be._solve
+    spent: list[float] = []
+
+    def slow_solve(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.thread_time()
+        while time.thread_time() - t0 < 0.04:
+            gc.collect()
+        spent.append(time.thread_time() - t0)
+        return inner(*args, **kwargs)
+
+    monkeypatch.setattr(be, "_solve", slow_solve)
+    sol = be.solve(state, x_ref, u_ref, prev)
+    assert len(heap) > 0 and spent[0] >= 0.04  # more than the 20 ms budget, all collecting
+    assert sol.status is SolveStatus.SUCCESS
 
 
 def test_registry_and_option_validation() -> None:

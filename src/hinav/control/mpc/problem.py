@@ -60,6 +60,7 @@ from hinav.control.mpc.bounds import bound_violation
 from hinav.control.mpc.compiled import kernels, warm_up
 from hinav.control.mpc.functions import MPCFunctions, build_functions
 from hinav.control.mpc.reference import unwrap_headings as unwrap_headings  # re-exported
+from hinav.core.clock import compute_time
 from hinav.core.models import Bicycle, Unicycle
 from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
 from hinav.registry import Registry
@@ -454,8 +455,10 @@ class BackendBase(ABC):
     Args:
         problem: The problem description.
         deadline_ms: Compute budget of one solve [ms], measured as the solving thread's CPU
-            time (``time.thread_time``), so that a process preempted on a loaded machine
-            does not miss it and the same seed gives the same log; a solve that uses more
+            time without garbage-collection pauses (:func:`hinav.core.clock.compute_time`),
+            so that a process preempted on a loaded machine, or one that happens to collect
+            garbage inside a solve, does not miss it and the same seed gives the same log
+            (on a machine fast enough for the budget); a solve that uses more
             is reported as :attr:`SolveStatus.DEADLINE` (``None``: no deadline). The
             wall-clock time is reported in ``solve_ms``.
     """
@@ -515,7 +518,7 @@ class BackendBase(ABC):
             ValueError: Wrong shapes or a horizon this backend was not built for.
         """
         t0 = time.perf_counter()
-        self._cpu_t0 = time.thread_time()  # the deadline's clock (read in _finish)
+        self._cpu_t0 = compute_time()  # the deadline's clock (read in _finish)
         x_ref = np.asarray(ref_states, dtype=float)
         u_ref = np.asarray(ref_inputs, dtype=float)
         np_ = int(x_ref.shape[0]) if x_ref.ndim == 2 else -1
@@ -579,7 +582,7 @@ class BackendBase(ABC):
             if not math.isfinite(cost) and status.ok:
                 status = SolveStatus.NONFINITE
         solve_ms = 1e3 * (time.perf_counter() - t0)
-        cpu_ms = 1e3 * (time.thread_time() - self._cpu_t0)
+        cpu_ms = 1e3 * (compute_time() - self._cpu_t0)
         if status.ok and self.deadline_ms is not None and cpu_ms > self.deadline_ms:
             status = SolveStatus.DEADLINE
         return Solution(

@@ -118,8 +118,9 @@ class MPCConfig(Config):
     )
     deadline_ms: PosFloat | None = Field(
         50.0,
-        description="Compute budget of a solve (the solving thread's CPU time, so that "
-        "a loaded machine does not change the episode); a miss falls back [ms].",
+        description="Compute budget of a solve (the solving thread's CPU time without "
+        "garbage-collection pauses, so that neither a loaded machine nor the process's "
+        "history changes the episode); a miss falls back [ms].",
     )
     max_lateral_accel: PosFloat = Field(0.5, description="Speed-profile limit [m/s^2].")
     min_speed: NonNegFloat = Field(0.05, description="Reference speed floor while driving [m/s].")
