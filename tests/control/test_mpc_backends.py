@@ -228,3 +228,24 @@ def test_osqp_reads_its_qp_off_the_problem_functions() -> None:
     np.testing.assert_array_equal(be._steering.jacobians[0], [[-k, 1.0], [-k, -1.0]])
     np.testing.assert_array_equal(be._rate.jacobians[0], np.eye(2))
     np.testing.assert_array_equal(be._rate.jacobians[1], -np.eye(2))
+
+
+def test_the_stage_charged_cost_is_the_same_problem_in_every_backend() -> None:
+    """``input_stages: prediction`` and a terminal weight: SQP, IPOPT, fatrop and the OSQP
+    LTV transcriptions all minimise the numeric :meth:`MPCProblem.cost`."""
+    pb = MPCProblem(
+        model=Unicycle(), np_min=12, np_max=12, input_stages="prediction", terminal_weight=2.0
+    )
+    sqp = CasadiBackend(pb)
+    ipopt = CasadiBackend(pb, CasadiOptions(solver="ipopt", hessian="exact"))
+    fatrop = CasadiBackend(pb, CasadiOptions(solver="fatrop"))
+    qp = OSQPBackend(pb)
+    rng = np.random.default_rng(12)
+    for _ in range(8):
+        state, x_ref, u_ref, prev = arc_reference(12, rng)
+        state = np.array([0.0, 0.0, state[2]]) + rng.normal(0, [0.02, 0.02, 0.05])
+        a, b, c, d = (be.solve(state, x_ref, u_ref, prev) for be in (sqp, ipopt, fatrop, qp))
+        assert a.ok and b.ok and c.ok and d.ok
+        assert a.cost <= b.cost * (1 + 1e-3) + 1e-9
+        assert c.cost == pytest.approx(a.cost, rel=1e-3, abs=1e-8)
+        assert a.cost <= d.cost * (1 + 1e-6) + 1e-9 and d.cost <= a.cost * 1.05 + 1e-9

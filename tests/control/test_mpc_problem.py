@@ -115,6 +115,28 @@ def test_cost_is_eq_19_by_hand() -> None:
     assert pb.cost(states, u, x_ref, u_ref) == pytest.approx(5.77)
 
 
+def test_stage_charged_input_cost_and_terminal_weight_by_hand() -> None:
+    """``input_stages: prediction`` charges the held input at every stage; the terminal
+    weight adds ``w |e_Np|^2_Q``."""
+    pb = MPCProblem(
+        model=Unicycle(),
+        state_weights=(1.0, 2.0, 3.0),
+        input_weights=(0.5, 0.25),
+        input_stages="prediction",
+        terminal_weight=2.0,
+    )
+    states = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 0.0, 0.0]])
+    x_ref = np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.5]])
+    u = np.array([[0.3, 0.1]])  # Nc = 1: held at stage 1 too
+    u_ref = np.array([[0.1, 0.1], [0.0, 0.0]])
+    # states 5 + 0.75 (as eq. 19) + terminal 2 * 0.75; inputs 0.5*0.04 + (0.5*0.09 + 0.25*0.01)
+    assert pb.cost(states, u, x_ref, u_ref) == pytest.approx(5.75 + 1.5 + 0.02 + 0.0475)
+    with pytest.raises(ValueError, match="input_stages"):
+        MPCProblem(model=Unicycle(), input_stages="all")
+    with pytest.raises(ValueError, match="terminal_weight"):
+        MPCProblem(model=Unicycle(), terminal_weight=-1.0)
+
+
 def test_predict_holds_the_last_input() -> None:
     pb = MPCProblem(model=Unicycle(), period=0.1)
     states = pb.predict(np.zeros(3), np.array([[0.2, 0.0], [0.3, 0.0]]), 4)

@@ -97,8 +97,8 @@ def test_hysteresis_and_return_to_nominal() -> None:
     p3 = layer(min_avoid_time=0.0, join_length=1.5)
     first = p3.plan(obs(np.array([0.0, 0.0, 0.0]), box, 0.0))
     lp = first.reference.path
-    on_tail = lp.point_at(lp.length - 0.8)  # back on the global path, 0.8 m of it left
-    assert abs(on_tail[1]) < 1e-6
+    on_tail = lp.point_at(lp.length - 0.8)  # on the join back to the global path, 0.8 m left
+    assert abs(on_tail[1]) < 0.15  # the tangential join: nearly back on the global path
     side_ahead = disc((on_tail[0] + 1.5, 0.15 + 0.2 + 0.12), 0.2)
     held = p3.plan(obs(np.array([on_tail[0], 0.0, 0.0]), side_ahead, 3.0))
     assert held.mode is Mode.AVOIDANCE

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -110,12 +111,13 @@ def test_robot_beside_or_past_the_goal_still_reaches_it(start: list[float]) -> N
 def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
     """0.4 m beside a straight global path: the reference leads back onto it (the MPC's
     ``rejoin_distance``, 1 m), so the offset is below 0.07 m after 2 m; with the reference
-    on the path (``rejoin_distance: 0``), Q's yaw term holds it above 0.25 m."""
+    on the path (``rejoin_distance: 0``, and no turn to the path's heading first), Q's yaw
+    term holds it above 0.25 m."""
     data = small_scene().model_dump()
     data["world"]["obstacles"] = []
     data["start"] = [0.0, 0.4, 0.0]
 
-    def offset_after_2m(params: dict[str, float]) -> float:
+    def offset_after_2m(params: dict[str, Any]) -> float:
         data["controller"] = params
         result = run_episode(build_scenario(ScenarioSpec.model_validate(data)))
         assert result.status == "succeeded"
@@ -123,4 +125,4 @@ def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
         return float(abs(y[np.searchsorted(x, 2.0)]))
 
     assert offset_after_2m({}) < 0.07
-    assert offset_after_2m({"rejoin_distance": 0.0}) > 0.25
+    assert offset_after_2m({"rejoin_distance": 0.0, "rotate": {"enabled": False}}) > 0.25

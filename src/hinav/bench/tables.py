@@ -31,17 +31,21 @@ def mean_ci(values: Sequence[float | int | None]) -> dict[str, Any]:
     """Mean, sample std, ``n`` and the 95 % Student-t interval of the mean of the finite values.
 
     Returns:
-        ``{"mean", "std", "n", "ci95": [lo, hi], "half_width"}``; ``mean`` is ``None`` for
-        ``n = 0``, ``std``, ``ci95`` and ``half_width`` are ``None`` for ``n < 2``.
+        ``{"mean", "std", "n", "ci95": [lo, hi], "half_width", "median"}``; ``mean`` and
+        ``median`` are ``None`` for ``n = 0``, ``std``, ``ci95`` and ``half_width`` are
+        ``None`` for ``n < 2``.
     """
     from scipy import stats
 
     v = np.array([float(x) for x in values if x is not None and math.isfinite(float(x))])
     n = len(v)
-    out: dict[str, Any] = {"mean": None, "std": None, "n": n, "ci95": None, "half_width": None}
+    out: dict[str, Any] = {
+        "mean": None, "std": None, "n": n, "ci95": None, "half_width": None, "median": None,
+    }  # fmt: skip
     if n == 0:
         return out
     out["mean"] = float(np.mean(v))
+    out["median"] = float(np.median(v))
     if n >= 2:
         std = float(np.std(v, ddof=1))
         half = float(stats.t.ppf(0.975, n - 1)) * std / math.sqrt(n)

@@ -10,7 +10,7 @@ class SolveStatus(StrEnum):
 
     Every value a tracker's ``info["solver_status"]`` can carry is a member: the outcomes of
     a solve, and :attr:`SKIPPED` for a cycle in which no solve was attempted (the tracker
-    was told to stop and ramps down instead).
+    was told to stop and ramps down instead, or turns in place to the path's heading).
     """
 
     SUCCESS = "success"

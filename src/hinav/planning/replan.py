@@ -11,6 +11,7 @@ with their best so far.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
@@ -23,13 +24,66 @@ from hinav.interfaces.planning import LocalPathStatus
 from hinav.planning.dwa import LocalPathResult
 from hinav.planning.perception import ObstacleView
 from hinav.planning.recoveries import Situation
-from hinav.planning.risk import Risk
+from hinav.planning.risk import Risk, path_clearance
 from hinav.planning.search import Search, SearchControl
 from hinav.planning.states import Attempt, Outcome, Trigger
 from hinav.planning.subgoal import SubgoalQuery
 
 if TYPE_CHECKING:
     from hinav.planning.layer import HierarchicalPlanner
+
+
+def join(
+    layer: HierarchicalPlanner, end: FloatArray, s_sub: float, view: ObstacleView
+) -> FloatArray:
+    """The points [m] that join a local path ending at the pose ``end`` ``(3,)`` near the
+    sub-goal (global path arc length ``s_sub`` [m]) to the global path ``join_length``
+    further on, after the end point itself.
+
+    The join is tangential: a cubic Hermite curve from ``end`` with its heading to the
+    global path's point at ``s_sub + join_length`` with the path's heading (both tangents
+    as long as the chord), so the tracker meets neither the sideways step from where the
+    DWA stopped (within its goal tolerance, up to ~0.15 m off the path) to the sub-goal nor
+    a kink between the two headings. A local path that arrives against the path's
+    direction (more than 90 degrees off) keeps the global path's stretch, on which the
+    tracker turns in place (:mod:`hinav.control.rotate`): a curve would loop. Where the
+    curve would come nearer to an obstacle than the safety margin (or than the global
+    path's own stretch, if that is nearer) the stretch is appended instead, as before.
+    """
+    path = layer.global_path
+    s_end = min(s_sub + layer.config.join_length, path.length)
+    tail = path.slice(s_sub, s_end, spacing=0.05)
+    straight = tail.points[1:]
+    p0 = np.asarray(end[:2], dtype=float)
+    p1 = np.asarray(path.point_at(s_end), dtype=float)
+    chord = float(np.linalg.norm(p1 - p0))
+    if chord < 0.1 or not np.all(np.isfinite(end)):
+        return straight
+    h1 = float(path.heading_at(s_end))
+    if abs(math.remainder(float(end[2]) - h1, math.tau)) > 0.5 * math.pi:
+        return straight  # arriving against the path: a curve would loop; turn in place
+    m0 = chord * np.array([np.cos(end[2]), np.sin(end[2])])
+    m1 = chord * np.array([np.cos(h1), np.sin(h1)])
+    n = max(int(np.ceil(chord / 0.05)), 2)
+    t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+    t2, t3 = t * t, t * t * t
+    curve = (
+        (2 * t3 - 3 * t2 + 1) * p0
+        + (t3 - 2 * t2 + t) * m0
+        + (-2 * t3 + 3 * t2) * p1
+        + (t3 - t2) * m1
+    )
+    try:
+        candidate = Path(np.vstack([p0[None], curve]))
+    except ValueError:
+        return straight
+    samples = np.linspace(0.0, candidate.length, max(int(candidate.length / 0.05), 2))
+    clear = float(np.min(path_clearance(candidate, samples, view, layer.offsets, layer.radius)[0]))
+    if clear >= layer.margin:
+        return np.asarray(curve)
+    s_tail = np.linspace(0.0, tail.length, max(int(tail.length / 0.05), 2))
+    own = float(np.min(path_clearance(tail, s_tail, view, layer.offsets, layer.radius)[0]))
+    return np.asarray(curve) if clear >= own else straight
 
 
 def via_path(
@@ -177,8 +231,7 @@ def replan(
     if reached and cfg.join_length > 0:
         s_sub = float(choice.s[i])
         if s_sub < layer.global_path.length - 1e-6:
-            tail = layer.global_path.slice(s_sub, s_sub + cfg.join_length, spacing=0.05)
-            points = np.vstack([points, tail.points[1:]])
+            points = np.vstack([points, join(layer, res.poses[-1], s_sub, view)])
     try:
         local = Path(points)
     except ValueError:  # a path of one point: the robot is at the sub-goal

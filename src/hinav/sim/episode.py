@@ -170,6 +170,8 @@ def run_episode(
         path_length_m=odometer,
         safety_distance=scenario.robot.safety_margin,
         control_period=scenario.spec.sim.control_period,
+        goal=(float(scenario.spec.goal[0]), float(scenario.spec.goal[1])),
+        goal_tolerance=scenario.spec.sim.goal_tolerance,
     )
     metrics.update(
         {"scenario": scenario.name, "planner": p_name, "controller": c_name, "seed": seed}

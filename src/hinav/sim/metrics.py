@@ -24,8 +24,14 @@ METRIC_KEYS = (
     "control_ms_max", "control_ms_overruns", "deadline_overruns", "path_smoothness",
     "velocity_smoothness", "avoidance_time_s", "mode_switches",
     "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
-    "safety_turns",
+    "safety_turns", "standstill_s", "standstills",
 )  # fmt: skip
+
+REST_SPEED = 0.01
+"""[m/s and rad/s] Below both, the robot is at rest (``standstill_s``)."""
+
+MIN_STANDSTILL = 0.5
+"""[s] Shortest rest that counts as a standstill (not a reversal through zero)."""
 
 SAFETY_ACTIONS = ("none", "slow", "stop", "evade", "turn")
 """Values of the log's ``safety`` column (:class:`~hinav.nav.safety.SafetyAction`)."""
@@ -49,6 +55,8 @@ def episode_metrics(
     path_length_m: float,
     safety_distance: float = 0.1,
     control_period: float | None = None,
+    goal: tuple[float, float] | None = None,
+    goal_tolerance: float = 0.2,
 ) -> dict[str, Any]:
     """Compute the metrics of one episode from its log.
 
@@ -63,6 +71,9 @@ def episode_metrics(
             ``deadline_overruns`` counts the cycles in which the cycle or a stage ran over
             its :class:`~hinav.nav.deadlines.CycleBudget` (``deadline_overruns_<stage>``
             per stage), from the log's timing columns.
+        goal: ``(2,)`` the goal [m]: rest within ``goal_tolerance + 0.1`` of it is not a
+            standstill (:func:`standstill_metrics`).
+        goal_tolerance: The goal tolerance [m].
 
     Returns:
         A JSON-ready dict with at least the keys of :data:`METRIC_KEYS`; values that do
@@ -128,7 +139,53 @@ def episode_metrics(
     out["avoidance_time_s"] = float(np.sum(dt[mode > 0.5]))
     out["mode_switches"] = int(np.count_nonzero(np.diff(mode) != 0))
     out.update(safety_metrics(log, dt))
+    out.update(standstill_metrics(log, dt, goal, goal_tolerance))
     return out
+
+
+def standstill_metrics(
+    log: EpisodeLog,
+    dt: np.ndarray,
+    goal: tuple[float, float] | None = None,
+    goal_tolerance: float = 0.2,
+) -> dict[str, Any]:
+    """Time at rest that nothing explains: ``standstill_s`` [s] and ``standstills`` (how
+    many). The robot is at rest when its speed and yaw rate are both below
+    :data:`REST_SPEED`; a cycle at rest is excused when the safety layer intervened (a
+    safety stop), a fault was detected, the robot is at the goal (within
+    ``goal_tolerance + 0.1`` [m] of ``goal``) or the planner yields to a mover
+    (``planner_state`` ``yield``). A standstill is a run of unexcused cycles at rest that
+    lasts at least :data:`MIN_STANDSTILL`: waiting for a replan, a tracker settled at zero
+    speed, a retry loop in front of an obstacle.
+
+    Args:
+        log: The per-cycle log.
+        dt: ``(N,)`` duration of each cycle [s].
+        goal: ``(2,)`` the goal [m], or ``None``.
+        goal_tolerance: The goal tolerance [m].
+    """
+    rest = (np.abs(log["v"]) < REST_SPEED) & (np.abs(log["omega"]) < REST_SPEED)
+    excused = np.zeros(len(rest), dtype=bool)
+    if "safety" in log.columns and "safety" in log.legends:
+        excused |= np.array(log.decoded("safety")) != "none"
+    if "fault" in log.columns and "fault" in log.legends:
+        excused |= np.isin(np.array(log.decoded("fault")), ["", "none"], invert=True)
+    if "planner_state" in log.columns and "planner_state" in log.legends:
+        excused |= np.array(log.decoded("planner_state")) == "yield"
+    if goal is not None:
+        near = np.hypot(log["x"] - goal[0], log["y"] - goal[1]) <= goal_tolerance + 0.1
+        excused |= near
+    still = rest & ~excused
+    total, count, run = 0.0, 0, 0.0
+    for i in range(len(still) + 1):
+        if i < len(still) and still[i]:
+            run += float(dt[i])
+            continue
+        if run >= MIN_STANDSTILL - 1e-9:
+            total += run
+            count += 1
+        run = 0.0
+    return {"standstill_s": total, "standstills": count}
 
 
 def _runs(mask: np.ndarray) -> int:

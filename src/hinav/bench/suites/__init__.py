@@ -17,7 +17,9 @@ paper's table beside our figures) and its figures, and ends with one
   quick check;
 * ``barn`` (:mod:`.barn`) and ``mrpb`` (:mod:`.mrpb`): the public benchmarks, read from the
   shared data folder;
-* ``soak`` (:mod:`.soak`): short random episodes with random faults.
+* ``soak`` (:mod:`.soak`): short random episodes with random faults;
+* ``corners`` (:mod:`.corners`): the route worlds with bare right-angle corners (no
+  rounding), for turning at kinks and ``standstill_s``.
 
 ``hinav bench all`` runs the group ``all`` (:data:`PAPER_SUITES`). Adding a suite: a new
 module here and one import line below.
@@ -37,6 +39,7 @@ from hinav.bench.suite import (
 )
 from hinav.bench.suites import (  # the suites register themselves on import
     barn,
+    corners,
     mrpb,
     paper_planning,
     paper_tracking,
@@ -122,6 +125,7 @@ __all__ = [
     "Suite",
     "WorldGenerator",
     "barn",
+    "corners",
     "corridor_exists",
     "global_path_of",
     "mrpb",

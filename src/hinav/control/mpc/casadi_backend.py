@@ -230,13 +230,16 @@ class CasadiBackend(BackendBase):
         cost = 0
         residuals = []
         x = x0
+        terminal = pb.terminal_weight
         for i in range(np_):
             x = fn.dynamics(x, U[:, min(i, nc - 1)])  # controls beyond Nc are held
             stage, residual = fn.state_cost(x, x_ref[:, i])
+            if i == np_ - 1 and terminal > 0:  # |e|^2_{(1 + w) Q}
+                stage, residual = (1.0 + terminal) * stage, math.sqrt(1.0 + terminal) * residual
             cost += stage
             residuals.append(residual)
-        for i in range(nc):
-            stage, residual = fn.input_cost(U[:, i], u_ref[:, i])
+        for i in range(pb.input_stages_of(np_, nc)):
+            stage, residual = fn.input_cost(U[:, min(i, nc - 1)], u_ref[:, i])
             cost += stage
             residuals.append(residual)
 
@@ -314,7 +317,10 @@ class CasadiBackend(BackendBase):
             ubx.extend([math.inf] * 5)
             offset += 5
             if k > 0:
-                cost += fn.state_cost(Z[k][:3], x_ref[:, k - 1])[0]
+                weight = 1.0 + pb.terminal_weight if k == np_ else 1.0
+                cost += weight * fn.state_cost(Z[k][:3], x_ref[:, k - 1])[0]
+            if nc <= k < pb.input_stages_of(np_, nc):  # a held input, charged at its stage
+                cost += fn.input_cost(Z[k][3:], u_ref[:, k])[0]
             if k < nc:
                 w.append(U[k])
                 lbx.extend(fn.input_box.lower.tolist())

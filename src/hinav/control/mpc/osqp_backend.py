@@ -305,7 +305,12 @@ class OSQPBackend(BackendBase):
         data = np.where(data == 0.0, 1e-9, data)  # keep every structural entry at setup
         a_mat = sp.csc_matrix((data, order.indices, order.indptr), shape=(m, n))
 
-        hessian = np.concatenate([np.tile(self._hess_x, np_), np.tile(self._hess_u, nc)])
+        hess_x = np.tile(self._hess_x, (np_, 1))
+        hess_x[-1] *= 1.0 + pb.terminal_weight  # |e_Np|^2_{(1 + w) Q}
+        hess_u = np.tile(self._hess_u, (nc, 1))
+        # the held u_{Nc-1} charged at every stage from Nc - 1 on (input_stages: prediction)
+        hess_u[-1] *= pb.input_stages_of(np_, nc) - nc + 1
+        hessian = np.concatenate([hess_x.reshape(-1), hess_u.reshape(-1)])
         p_mat = sp.diags(hessian, format="csc")
         settings: dict[str, Any] = {
             "verbose": False,
@@ -372,7 +377,11 @@ class OSQPBackend(BackendBase):
         lower[rate0 : rate0 + 2] = self.problem.functions.rate.lower - shift
         upper[rate0 : rate0 + 2] = self.problem.functions.rate.upper - shift
 
-        z_ref = np.concatenate([ref_states.reshape(-1), ref_inputs[:nc].reshape(-1)])
+        u_ref = ref_inputs[:nc].copy()
+        stages = self.problem.input_stages_of(np_, nc)
+        if stages > nc:  # the held input's target: the mean of the stages it is charged at
+            u_ref[-1] = np.mean(ref_inputs[nc - 1 : stages], axis=0)
+        z_ref = np.concatenate([ref_states.reshape(-1), u_ref.reshape(-1)])
         q = -qp.hessian * z_ref  # the gradient at z = 0 of 1/2 (z - z_ref)' P (z - z_ref)
         qp.solver.update(q=q, l=lower, u=upper, Ax=ax)
         z0 = np.concatenate([guess_states[1:].reshape(-1), np.asarray(guess).reshape(-1)])

@@ -60,6 +60,8 @@ from hinav.control.mpc.bounds import bound_violation
 from hinav.control.mpc.compiled import kernels, warm_up
 from hinav.control.mpc.functions import MPCFunctions, build_functions
 from hinav.control.mpc.reference import unwrap_headings as unwrap_headings  # re-exported
+from hinav.control.mpc.solution import Solution as Solution  # re-exported
+from hinav.control.mpc.solution import hold_inputs as hold_inputs  # re-exported
 from hinav.core.clock import compute_time
 from hinav.core.models import Bicycle, Unicycle
 from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
@@ -67,64 +69,6 @@ from hinav.registry import Registry
 
 _FEASIBILITY_TOL = 1e-4  # largest constraint violation a backend may return [SI units]
 _SCALAR_ROWS = 64  # up to this many inputs, bound checks run in plain floats [-]
-
-
-@dataclass(frozen=True)
-class Solution:
-    """The result of one MPC solve.
-
-    Attributes:
-        status: What happened; only :attr:`SolveStatus.SUCCESS` solutions are applied.
-        u: ``(Nc, 2)`` optimal inputs (v [m/s], omega [rad/s]); the solver's last iterate
-            (or the initial guess) when the solve failed.
-        states: ``(Np + 1, 3)`` predicted poses under ``u`` held beyond Nc; row 0 is the
-            initial state. Yaw is continuous (unwrapped), not wrapped.
-        cost: The objective (eq. 19) of ``u`` [-]; ``nan`` when not finite.
-        iterations: Solver iterations (SQP / interior-point / ADMM).
-        solve_ms: Wall-clock time of the whole solve call [ms].
-        message: The solver's own return status, for the log.
-    """
-
-    status: SolveStatus
-    u: FloatArray
-    states: FloatArray
-    cost: float
-    iterations: int
-    solve_ms: float
-    message: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.status.ok
-
-    @property
-    def np(self) -> int:
-        """Prediction horizon Np."""
-        return int(self.states.shape[0] - 1)
-
-    @property
-    def nc(self) -> int:
-        """Control horizon Nc."""
-        return int(self.u.shape[0])
-
-    def inputs(self) -> FloatArray:
-        """``(Np, 2)`` the input sequence over the prediction horizon (held beyond Nc)."""
-        return hold_inputs(self.u, self.np)
-
-
-def hold_inputs(u: FloatArray, horizon: int) -> FloatArray:
-    """Extend ``(Nc, 2)`` inputs to ``(horizon, 2)`` by holding the last one.
-
-    Args:
-        u: ``(Nc, 2)`` inputs, ``Nc >= 1``.
-        horizon: Number of rows wanted (may be less than Nc: the first rows are kept).
-
-    Returns:
-        ``(horizon, 2)`` inputs.
-    """
-    u = np.asarray(u, dtype=float).reshape(-1, 2)
-    index = np.minimum(np.arange(horizon), len(u) - 1)
-    return np.asarray(u[index])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -139,6 +83,13 @@ class MPCProblem:
         np_min: Shortest prediction horizon [steps].
         np_max: Longest prediction horizon [steps].
         horizon_ratio: mu of eq. 33, ``Nc = ceil(mu Np)``, in (0, 1].
+        input_stages: Over which stages eq. 19 charges the input cost: ``control`` (the
+            paper: the Nc decision stages, so the Q/R balance moves with Nc) or
+            ``prediction`` (every stage 0..Np-1, the inputs held beyond Nc charged against
+            their stage's reference input, so each predicted step costs the same whatever
+            Nc is).
+        terminal_weight: Extra weight of the last predicted state, as a multiple of Q
+            (``|e_Np|^2_{(1 + w) Q}``; 0: none, the paper).
     """
 
     model: Unicycle
@@ -148,6 +99,8 @@ class MPCProblem:
     np_min: int = 5
     np_max: int = 20
     horizon_ratio: float = 0.4
+    input_stages: str = "control"
+    terminal_weight: float = 0.0
     _bounds: dict[str, FloatArray] = field(init=False, repr=False, compare=False)
     _scalars: dict[str, float] = field(init=False, repr=False, compare=False)
     _steer: float | None = field(init=False, repr=False, compare=False)
@@ -165,6 +118,10 @@ class MPCProblem:
             raise ValueError("need 1 <= np_min <= np_max")
         if not 0 < self.horizon_ratio <= 1:
             raise ValueError("horizon_ratio (mu) must be in (0, 1]")
+        if self.input_stages not in ("control", "prediction"):
+            raise ValueError("input_stages must be 'control' or 'prediction'")
+        if not (math.isfinite(self.terminal_weight) and self.terminal_weight >= 0):
+            raise ValueError("terminal_weight must be finite and >= 0")
         lim = self.model.limits
         t = self.period
         v_lo = lim.min_speed if self.steer_slope is None else max(lim.min_speed, 0.0)
@@ -383,10 +340,21 @@ class MPCProblem:
             ``J`` [-].
         """
         e = np.asarray(states, dtype=float)[1:] - ref_states
-        du = np.asarray(u, dtype=float) - np.asarray(ref_inputs, dtype=float)[: len(u)]
+        u_arr = np.asarray(u, dtype=float)
+        stages = self.input_stages_of(len(ref_states), len(u_arr))
+        du = (
+            u_arr[np.minimum(np.arange(stages), len(u_arr) - 1)]
+            - np.asarray(ref_inputs, dtype=float)[:stages]
+        )
         q = np.asarray(self.state_weights)
         r = np.asarray(self.input_weights)
-        return float(np.sum(e * e * q) + np.sum(du * du * r))
+        terminal = self.terminal_weight * float(np.sum(e[-1] * e[-1] * q)) if len(e) else 0.0
+        return float(np.sum(e * e * q) + np.sum(du * du * r) + terminal)
+
+    def input_stages_of(self, np_: int, nc: int) -> int:
+        """How many stages the input cost sums over (``Nc``, or ``Np`` with
+        ``input_stages: prediction``); stage ``i >= Nc`` charges the held ``u_{Nc-1}``."""
+        return np_ if self.input_stages == "prediction" else nc
 
 
 class MPCBackend(Protocol):

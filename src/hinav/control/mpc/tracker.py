@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -92,9 +92,10 @@ from hinav.control.mpc.reference import (
     speed_profile,
     speed_stations,
 )
+from hinav.control.rotate import RotateConfig, RotateToHeading
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
-from hinav.core.path import ProjectionTracker
+from hinav.core.path import Projection, ProjectionTracker
 from hinav.interfaces.registry import CONTROLLERS
 from hinav.interfaces.types import Reference, StackContext, TrackerOutput
 
@@ -131,6 +132,19 @@ class MPCConfig(Config):
     )
     inject_failure_rate: UnitFloat = Field(
         0.0, description="Probability that a solve is reported failed (fault injection) [-]."
+    )
+    input_stages: Literal["control", "prediction"] = Field(
+        "control",
+        description="Stages eq. 19's input cost sums over: control (the paper: the Nc "
+        "decision stages) or prediction (all Np, held inputs included) [-].",
+    )
+    terminal_weight: NonNegFloat = Field(
+        0.0, description="Extra weight of the last predicted state, a multiple of Q [-]."
+    )
+    rotate: RotateConfig = Field(
+        default_factory=RotateConfig,
+        description="Rotate to heading: turn in place when the path leads away (beyond the "
+        "paper; enabled: false for the literal tracker).",
     )
 
 
@@ -262,10 +276,13 @@ class MPCTracker:
             np_min=np_min,
             np_max=np_max,
             horizon_ratio=mu,
+            input_stages=config.input_stages,
+            terminal_weight=config.terminal_weight,
         )
         factory = MPC_BACKENDS.get(config.backend, field="controller.backend")
         self.backend: MPCBackend = factory(self.problem, config.backend_options, config.deadline_ms)
         self._proj = ProjectionTracker()
+        self._rotate = RotateToHeading(config.rotate, model, self.period)
         warm_up()  # the kernels' first load must not fall inside the first solve's deadline
         self._rng = np.random.default_rng(seed)
         self._forced_failures = 0
@@ -275,6 +292,7 @@ class MPCTracker:
     def reset(self) -> None:
         """Forget the previous episode (plan, look-ahead, projection, last command)."""
         self._proj.reset()
+        self._rotate.reset()
         self._ref_key: tuple[Any, ...] | None = None
         self._d_f = self._reset_lookahead()
         self._plan: FloatArray | None = None  # (Np, 2) last successful input sequence
@@ -317,6 +335,7 @@ class MPCTracker:
             "fallback": "none",
             "fallback_cycles": 0,
             "iterations": 0,
+            "rotating": 0,
         }
         timing = {"solve_ms": 0.0}
         solution: Solution | None = None
@@ -328,15 +347,24 @@ class MPCTracker:
             info["solver_status"] = SolveStatus.SKIPPED.value
             info["fallback"] = "stop"
             return TrackerOutput(command=command, info=info, prediction=None, timing=timing)
+        turn: FloatArray | None = None
         try:
             if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(measured))):
                 raise FloatingPointError("non-finite observation")
-            solution = self._solve(pose, measured, prev, ref, info, timing)
+            proj = self._proj.project(ref.path, pose, ref.version, ref.s_hint)
+            turn = self._rotate.command(pose, ref.path, proj.s, ref.speed, ref.stop_at_end)
+            if turn is None:
+                solution = self._solve(pose, measured, prev, ref, proj, info, timing)
         except Exception as exc:  # never crash: log it and fall back
             info["solver_status"] = SolveStatus.ERROR.value
             info["error"] = "".join(traceback.format_exception_only(exc)).strip()[:200]
         prediction: FloatArray | None
-        if solution is not None and solution.ok:
+        if turn is not None:  # rotate to heading: no solve; the plan restarts afterwards
+            command, prediction = turn, None
+            self._plan = None
+            info["solver_status"] = SolveStatus.SKIPPED.value
+            info["rotating"] = 1
+        elif solution is not None and solution.ok:
             command = solution.u[0].copy()
             prediction = solution.states
             self._plan = solution.inputs()
@@ -354,6 +382,7 @@ class MPCTracker:
         measured: FloatArray,
         prev: FloatArray,
         ref: Reference,
+        proj: Projection,
         info: dict[str, float | int | str],
         timing: dict[str, float],
     ) -> Solution | None:
@@ -367,7 +396,6 @@ class MPCTracker:
             self._d_f = self._reset_lookahead()
             info["horizon_reset"] = int(reset)
         path = ref.path
-        proj = self._proj.project(path, pose, ref.version, ref.s_hint)
         lim = self.model.limits
         span = self.problem.np_max * lim.max_speed * self.period + 0.1
         if isinstance(cfg, AdaptiveMPCConfig):
