@@ -122,6 +122,24 @@ def test_list_names_everything() -> None:
         assert name in r.stdout
 
 
+def test_list_suite_names_its_methods_and_bench_runs_a_chosen_one(tmp_path: Path) -> None:
+    r = hinav("list", "paper-tracking")
+    assert r.returncode == 0, r.stderr
+    for name in ("improved-dwa+pid", "improved-dwa+mpc", "improved-dwa+adaptive-mpc"):
+        assert name in r.stdout
+    bad = hinav("list", "no-such-suite")
+    assert bad.returncode == 2 and "unknown suite" in bad.stderr
+    out = tmp_path / "sweep"
+    args = ["bench", "smoke", "--trials", "1", "--jobs", "1", "--no-progress", "--out"]
+    r = hinav(*args, str(out), "--methods", "none+pid-*")
+    assert r.returncode == 0, r.stdout + r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["suites"]["smoke"]["methods"]) == ["none+pid-slow"]
+    miss = hinav(*args, str(tmp_path / "other"), "--methods", "nope,none+pid")
+    assert miss.returncode == 2 and "'nope' matches no method" in miss.stderr
+    assert "none+pid-slow" in miss.stderr  # names the suite's methods
+
+
 def test_perf_writes_records(tmp_path: Path) -> None:
     r = hinav("perf", "--only", "dwa", "--repeats", "5", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr

@@ -269,3 +269,33 @@ def test_the_trace_names_the_state_and_the_transition_each_cycle() -> None:
     assert back.trace is not None
     assert (back.trace["state"], back.trace["transition"]) == ("nominal", "rejoined")
     assert all(type(v) is str for v in (back.trace["state"], back.trace["transition"]))
+
+
+def test_turning_to_and_fro_on_the_spot_is_a_stall() -> None:
+    """A tracker that only turns the robot on the spot (rotate to heading and the MPC
+    disagreeing over a path that curls) makes no progress: after stall_time plus a half
+    turn and a second the layer calls it stalled; standing still, after stall_time."""
+    p = layer()
+    stall = p.config.stall_time
+    turning = np.pi / p.robot.limits.max_yaw_rate + 1.0
+    pose = np.array([1.0, 0.0, 0.0])
+
+    def at(t: float, velocity: tuple[float, float], moved: float = 0.0) -> bool:
+        o = Observation(
+            time=t,
+            pose=pose + np.array([moved, 0.0, 0.0]),
+            velocity=np.array(velocity),
+            scan=scan_of(np.zeros((0, 2)), pose, t),
+        )
+        return p.stalled(o)
+
+    p.memory.still_since = p.memory.moved_since = 0.0
+    p.memory.drive_anchor = pose[:2].copy()
+    t = 0.0
+    while t < stall + turning - 0.15:
+        assert not at(t, (0.03 if int(t * 10) % 7 == 0 else 0.0, 1.0))  # speed blips too
+        t += 0.1
+    assert at(stall + turning + 0.05, (0.0, -1.0))
+    # driving on resets it
+    assert not at(stall + turning + 0.1, (0.2, 0.0), moved=0.2)
+    assert at(2 * stall + turning + 0.3, (0.0, 0.0), moved=0.2)  # then standing: stall_time

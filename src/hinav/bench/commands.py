@@ -97,6 +97,13 @@ def bench(
             "barn: 0:300:6 or 3,7,12; mrpb: maze,office02."
         ),
     ] = None,
+    methods: Annotated[
+        str | None,
+        typer.Option(
+            help="Run only these methods: comma-separated names or globs from `hinav list "
+            "SUITE`, e.g. improved-dwa+adaptive-mpc or 'improved-dwa+*'."
+        ),
+    ] = None,
     jobs: Annotated[
         int | None, typer.Option(help="Worker processes (default: the number of CPUs).")
     ] = None,
@@ -137,7 +144,7 @@ def bench(
     from hinav.bench.runner import run_suite
     from hinav.bench.store import read_store
     from hinav.bench.suite import require_safety
-    from hinav.bench.suites import resolve_suites
+    from hinav.bench.suites import resolve_suites, select_methods
 
     try:
         if episodes is not None:
@@ -148,6 +155,8 @@ def bench(
             if value is not None and value > most:  # planning them alone would take ages
                 raise InputError(f"must be at most {most}, got {value}", field=name)
         suites = resolve_suites(suite if worlds is None else f"{suite}[{worlds}]")
+        if methods is not None:
+            suites = select_methods(suites, methods)
         require_safety(suites, seed if isinstance(seed, int) and seed >= 0 else 0)
         out_dir = out if out is not None else FsPath("out") / "bench" / suite
         result = run_suite(  # SIGTERM unwinds as Ctrl-C does (hinav.cli.main)

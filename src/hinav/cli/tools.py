@@ -73,8 +73,17 @@ def ros2(
 
 
 @app.command("list")
-def list_components() -> None:
-    """Name the planners, controllers, sub-goal selectors, critics and built-in scenarios."""
+def list_components(
+    suite: Annotated[
+        str | None,
+        typer.Argument(help="A benchmark suite: list its methods (for hinav bench --methods)."),
+    ] = None,
+) -> None:
+    """Name the planners, controllers, sub-goal selectors, critics, built-in scenarios and
+    benchmark suites; with SUITE, that suite's methods."""
+    if suite is not None:
+        _list_suite(suite)
+        return
     from hinav.interfaces.registry import CONTROLLERS, PLANNERS
     from hinav.planning.critics import CRITICS
     from hinav.planning.subgoal import SUBGOALS
@@ -116,6 +125,41 @@ def list_components() -> None:
     for name, desc in suite_table():
         table.add_row(name, desc)
     console.print(table)
+
+
+def _list_suite(name: str) -> None:
+    """The methods of suite (or group) ``name``: planner, controller and parameters."""
+    import json
+
+    from hinav.bench.suites import resolve_suites
+
+    try:
+        suites = resolve_suites(name)
+    except InputError as exc:
+        _fail_input(exc)
+        return
+    for s in suites:
+        table = Table(
+            title=f"{s.name}: {s.default_trials} trials by default (hinav bench {s.name} "
+            "--methods NAME,...)",
+            title_justify="left",
+        )
+        table.add_column("method", no_wrap=True)
+        for col in ("planner", "controller"):
+            table.add_column(col)
+        table.add_column("parameters", overflow="fold")
+        for m in s.methods:
+            params = {
+                k: v
+                for k, v in (
+                    ("planner", m.planner_params),
+                    ("controller", m.controller_params),
+                    ("scenario", m.scenario),
+                )
+                if v
+            }
+            table.add_row(m.name, m.planner, m.controller, json.dumps(params) if params else "")
+        console.print(table)
 
 
 _RATIO_NOTES = ("step_over_solve", "rtf_cpu")  # the loop group's ratios

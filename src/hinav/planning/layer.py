@@ -47,6 +47,7 @@ otherwise it asks the tracker to stop (reference speed 0) and tries again after
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -438,7 +439,8 @@ class HierarchicalPlanner:
         if mem.state.mode is Mode.NOMINAL:
             mem.avoid_since = obs.time
         mem.failed_in_a_row = 0
-        mem.still_since = obs.time
+        mem.still_since = mem.moved_since = obs.time
+        mem.drive_anchor = np.asarray(obs.pose[:2], dtype=float).copy()
         mem.anchor = np.asarray(obs.pose, dtype=float).copy()
         mem.version += 1
 
@@ -461,13 +463,22 @@ class HierarchicalPlanner:
         return obs.time - mem.still_since
 
     def stalled(self, obs: Observation) -> bool:
-        """Whether the robot's velocity has stayed near zero for ``stall_time`` (the timer
-        restarts whenever it moves, and with each path)."""
+        """Whether the robot's velocity has stayed near zero for ``stall_time``, or it has
+        driven less than :data:`STALL_DISTANCE` for ``stall_time`` plus the time of a half
+        turn and a second (turning on the spot, a tracker turning it to and fro, goes
+        nowhere); the timers restart when it moves (drives, for the second), and with
+        each path."""
         mem = self.memory
-        moving = abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05
-        if moving:
+        if abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05:
             mem.still_since = obs.time
-        return obs.time - mem.still_since >= self.config.stall_time
+        here = np.asarray(obs.pose[:2], dtype=float)
+        a = mem.drive_anchor
+        if a is None or not float(np.hypot(here[0] - a[0], here[1] - a[1])) <= STALL_DISTANCE:
+            mem.drive_anchor = here.copy()  # drove STALL_DISTANCE (or no anchor, no pose)
+            mem.moved_since = obs.time
+        turning = math.pi / self.robot.limits.max_yaw_rate + 1.0
+        stall = self.config.stall_time
+        return obs.time - mem.still_since >= stall or obs.time - mem.moved_since >= stall + turning
 
     def at_goal(self, obs: Observation) -> bool:
         """Within the goal tolerance of the goal (false for a non-finite pose)."""

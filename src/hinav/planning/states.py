@@ -296,6 +296,8 @@ class EpisodeMemory:
         backoff_at: When the last back-off path was made.
         approach_at: When the last approach path was made.
         still_since: Since when the robot has been standing.
+        moved_since: Since when the robot has not driven (turning in place included).
+        drive_anchor: ``(2,)`` where it last drove from [m], or ``None``.
         anchor: ``(3,)`` the pose progress is measured from, or ``None``.
         last_command: ``(2,)`` the robot's velocity this cycle.
         replans: Replans that ran (deferrals not counted).
@@ -321,6 +323,8 @@ class EpisodeMemory:
     backoff_at: float = -np.inf
     approach_at: float = -np.inf
     still_since: float = 0.0
+    moved_since: float = 0.0
+    drive_anchor: FloatArray | None = None
     anchor: FloatArray | None = None
     last_command: FloatArray = field(default_factory=lambda: np.zeros(2))
     replans: int = 0

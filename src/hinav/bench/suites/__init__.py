@@ -97,6 +97,36 @@ def resolve_suites(name: str) -> list[Suite]:
     return [suite.select(suite, selection)]
 
 
+def select_methods(suites: list[Suite], patterns: str) -> list[Suite]:
+    """``suites`` restricted to the methods named by ``patterns``: comma-separated names
+    or shell-style globs (``improved-dwa+*``) matched against each suite's method names.
+    A suite none of whose methods match is left out.
+
+    Raises:
+        InputError: An empty list, or a pattern that matches no method of any of the
+            suites (the message lists their methods).
+    """
+    import fnmatch
+    from dataclasses import replace
+
+    wanted = [p.strip() for p in patterns.split(",") if p.strip()]
+    if not wanted:
+        raise InputError("give at least one method name or glob", field="--methods")
+    names = [m.name for s in suites for m in s.methods]
+    for pattern in wanted:
+        if not fnmatch.filter(names, pattern):
+            known = ", ".join(dict.fromkeys(names))
+            raise InputError(f"{pattern!r} matches no method (known: {known})", field="--methods")
+    out = []
+    for suite in suites:
+        chosen = tuple(
+            m for m in suite.methods if any(fnmatch.fnmatchcase(m.name, p) for p in wanted)
+        )
+        if chosen:
+            out.append(replace(suite, methods=chosen))
+    return out
+
+
 def suite_table() -> list[tuple[str, str]]:
     """``(name, description)`` of every suite, plus the groups (``all``), for ``hinav list``."""
     rows = [(n, SUITES.get(n).description) for n in SUITES.names()]
@@ -134,6 +164,7 @@ __all__ = [
     "resolve_suites",
     "scene_1",
     "scene_2",
+    "select_methods",
     "smoke",
     "soak",
     "stack",
