@@ -101,6 +101,15 @@ class PlannerConfig(Config):
         le=100.0,
         description="Largest lateral offset from the global path for a via point [m].",
     )
+    detour: Bool = Field(
+        True,
+        description="After detour_after failed replans in a row, ask the grid planner for "
+        "a local path on a costmap of the scan and the prior map, to the global path past "
+        "the blocked stretch (beyond the paper; the dwa baseline has it off) [-].",
+    )
+    detour_after: PosInt = Field(
+        2, le=100, description="Failed replans in a row before a detour is tried [-]."
+    )
     goal_approach: Bool = Field(
         True,
         description="Within approach_distance of the global path's end and farther than the "

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from hinav.config import validate
+from pydantic import Field
+
+from hinav.config import Bool, validate
 from hinav.interfaces.registry import PLANNERS
 from hinav.interfaces.types import StackContext
 from hinav.planning.config import PlannerConfig
@@ -24,10 +26,14 @@ class ImprovedDWAConfig(PlannerConfig):
 
 
 class StandardDWAConfig(PlannerConfig):
-    """``dwa``: fixed-interval sub-goals, the standard critics (eq. 5)."""
+    """``dwa``: fixed-interval sub-goals, the standard critics (eq. 5); no grid-planned
+    detour (the baseline's failures are its own)."""
 
     default_subgoal = "fixed"
     default_critics = "standard"
+    detour: Bool = Field(
+        False, description="Grid-planned detour after failed replans (off: the baseline) [-]."
+    )
 
 
 def _make(name: str, model: type[PlannerConfig]):  # type: ignore[no-untyped-def]
