@@ -140,6 +140,19 @@ def test_list_suite_names_its_methods_and_bench_runs_a_chosen_one(tmp_path: Path
     assert "none+pid-slow" in miss.stderr  # names the suite's methods
 
 
+def test_version_comes_from_the_package_and_is_in_metrics_json(tmp_path: Path) -> None:
+    from hinav import __version__
+
+    r = hinav("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"hinav {__version__}"
+    scn = tmp_path / "s.yaml"
+    scn.write_text(SCENE)
+    r = hinav("run", str(scn), "--out", str(tmp_path / "o"), "--no-plot", "--quiet")
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert metrics["hinav_version"] == __version__
+
+
 def test_perf_writes_records(tmp_path: Path) -> None:
     r = hinav("perf", "--only", "dwa", "--repeats", "5", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr

@@ -115,7 +115,10 @@ def run(
     if nav2_params is not None:
         result.log.meta["nav2_params"] = str(nav2_params.resolve())
     _clear_run_outputs(out_dir)  # a run's directory holds exactly one run
-    (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=True))
+    from hinav import __version__
+
+    record = {**result.metrics, "hinav_version": __version__}  # one place: the package's
+    (out_dir / "metrics.json").write_text(json.dumps(record, indent=2, sort_keys=True))
     written = [out_dir / "metrics.json", *result.log.save(out_dir)]
     if trace and result.trace is not None:
         (out_dir / "trace.json").write_text(json.dumps(result.trace))
