@@ -42,10 +42,15 @@ def _queries(rng: np.random.Generator, field: ClearanceField) -> np.ndarray:
     return q
 
 
-def _field(view: ObstacleView, rng: np.random.Generator, compiled: bool) -> ClearanceField:
+def _field(
+    view: ObstacleView, rng: np.random.Generator, compiled: bool, cache: bool = False
+) -> ClearanceField:
     with backend.use_compiled(compiled):
         return view.field(
-            rng.uniform(-1.0, 1.0, 2), float(rng.uniform(0.5, 3.0)), float(rng.choice([0.05, 0.1]))
+            rng.uniform(-1.0, 1.0, 2),
+            float(rng.uniform(0.5, 3.0)),
+            float(rng.choice([0.05, 0.1])),
+            cache=cache,
         )
 
 
@@ -113,10 +118,11 @@ def test_the_exact_search_cache_gives_the_kd_trees_floats(
     for trial in range(12):
         view = _scene(rng, with_prior=trial % 4 == 0, points=int(rng.integers(1, 400)))
         with backend.use_compiled(True):
-            field = _field(view, rng, True)
+            field = _field(view, rng, True, cache=True)
             q = _queries(rng, field)
             first = field.distance(q, exact_below=np.inf)
             again = field.distance(q[::-1], exact_below=np.inf)[::-1]
+            third = field.distance(q, exact_below=np.inf)
         args = field.kernel_args()  # None: no scan point in the grid (all KD-tree)
         filled += 0 if args is None else int(args[18][0])
         if cache == "tiny" and args is not None:
@@ -124,7 +130,11 @@ def test_the_exact_search_cache_gives_the_kd_trees_floats(
         exact = view.distance(q)
         np.testing.assert_array_equal(first, exact)
         np.testing.assert_array_equal(again, exact)
+        np.testing.assert_array_equal(third, exact)
     assert (filled > 0) == (cache != "off")
+    plain = _field(_scene(rng, with_prior=False, points=100), rng, True)  # no cache asked
+    args = plain.kernel_args()
+    assert args is None or args[14].shape[0] == 0
 
 
 def _planner(rng: np.random.Generator, footprint: Footprint) -> DWAPlanner:

@@ -283,13 +283,14 @@ class DWAPlanner:
         )
 
     def field_for(
-        self, view: ObstacleView, center: FloatArray, extra: float = 0.0
+        self, view: ObstacleView, center: FloatArray, extra: float = 0.0, cache: bool = False
     ) -> ClearanceField:
         """A clearance grid big enough for rollouts from ``center`` (plus ``extra`` [m]).
 
         Distances are needed exactly only below the collision threshold, except for the
         clearance reading of the obstacle critic, which reads them up to ``tau_obs``; the
-        arcs reach ``max(reach, tau_obs)`` in the arc reading.
+        arcs reach ``max(reach, tau_obs)`` in the arc reading. ``cache``: keep the exact
+        search's per-cell lists (a field for many evaluations, see :class:`ClearanceField`).
         """
         obstacle = self.obstacle_config
         if obstacle.mode == "clearance":
@@ -297,7 +298,7 @@ class DWAPlanner:
         else:
             half = max(self.reach, obstacle.range) + self.circle_radius + self.margin
             half += extra + 0.2
-        return view.field(center, half, self.config.field_resolution)
+        return view.field(center, half, self.config.field_resolution, cache=cache)
 
     def pose_clearance(
         self, field: ClearanceField | ObstacleView, poses: FloatArray, exact_below: float | None
@@ -470,7 +471,7 @@ class DWAPlanner:
         start = np.asarray(pose, dtype=float)
         straight = float(np.linalg.norm(goal - start[:2]))
         centre = 0.5 * (start[:2] + goal)
-        field = self.field_for(view, centre, extra=0.5 * straight)
+        field = self.field_for(view, centre, extra=0.5 * straight, cache=True)  # many cycles
         lim = self.robot.limits
         predict = gen.predict_time
         if predict is None:

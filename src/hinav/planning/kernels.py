@@ -294,12 +294,14 @@ def field_distance(q: Any, limit: float, field: Any, prior: Any) -> Any:  # prag
             todo[n_todo] = i
             n_todo += 1
     # the exact answers: the nearest of the cell's cached candidates (a cell's first exact
-    # query fills its list, see _candidates), else _exact; both take the smallest
+    # query fills its list, see _candidates; only fields built for many evaluations have
+    # a cache), else _exact; both take the smallest
     # dx * dx + dy * dy over a set holding the nearest point, so both give the same float.
     # (Written out here: a helper taking the field's arrays costs reference counting.)
     ox, oy, inv, _, n = field[:5]
     c_start, c_len, pool_x, pool_y = field[14:18]
-    cached = c_start.shape[0] == n * n  # a field too large for the cache has none
+    cached = c_start.shape[0] == n * n  # a field too large for the cache, or not asked
+    plain = field[:14]  # what _exact reads (a call passing the whole field counts more refs)
     for t in range(n_todo):
         i = todo[t]
         x = q[i, 0]
@@ -309,7 +311,7 @@ def field_distance(q: Any, limit: float, field: Any, prior: Any) -> Any:  # prag
         cell = int(fy) * n + int(fx)
         inside = fx >= 0.0 and fx < n and fy >= 0.0 and fy < n
         if not (inside and cached and (c_start[cell] >= 0 or _candidates(cell, field))):
-            out[i] = _exact(x, y, field)
+            out[i] = _exact(x, y, plain)
             continue
         best2 = math.inf
         for p in range(c_start[cell], c_start[cell] + c_len[cell]):

@@ -16,7 +16,8 @@ points are almost equally near; the error is below one cell diagonal (0.07 m at 
 grid puts near the collision threshold (``exact_below``), are answered exactly: by the
 KD-tree in the numpy code; in the compiled kernels of :mod:`hinav.planning.kernels`,
 from a short list of candidate points per cell, found on the cell's first exact query
-(from the grid's buckets of points by cell) and kept with the field. Both compute
+(from the grid's buckets of points by cell) and kept with the field, for a field built
+for many evaluations (``cache``). Both compute
 ``sqrt(dx * dx + dy * dy)`` to the nearest point, so they agree to the last bit. The prior
 map's distance field is queried directly (bilinear).
 """
@@ -126,10 +127,13 @@ class ObstacleView:
         return np.asarray(~np.any((d < tolerance) & nearer, axis=1))
 
     def field(
-        self, center: FloatArray, half_size: float, resolution: float = 0.05
+        self, center: FloatArray, half_size: float, resolution: float = 0.05, cache: bool = False
     ) -> ClearanceField:
-        """A :class:`ClearanceField` of this view around ``center`` ``(2,)`` [m]."""
-        return ClearanceField(self, np.asarray(center, dtype=float)[:2], half_size, resolution)
+        """A :class:`ClearanceField` of this view around ``center`` ``(2,)`` [m] (``cache``:
+        keep per-cell candidate lists, for a field queried over many DWA evaluations)."""
+        return ClearanceField(
+            self, np.asarray(center, dtype=float)[:2], half_size, resolution, cache=cache
+        )
 
 
 MAX_FIELD_CELLS = 2000
@@ -141,16 +145,17 @@ CACHE_CELLS = 1_000_000
 """Largest local grid (cells) whose exact queries are cached per cell (the compiled
 kernels); a larger one searches its buckets on every exact query."""
 
-CACHE_POINTS = 1 << 20
-"""Candidate points the per-cell cache of the exact search holds (16 MiB of positions,
+CACHE_POINTS = 1 << 18
+"""Candidate points the per-cell cache of the exact search holds (4 MiB of positions,
 reserved, touched only as it fills); when full, exact queries search the buckets."""
 
 
-def _exact_cache(n: int) -> tuple[Any, ...]:
+def _exact_cache(n: int | None) -> tuple[Any, ...]:
     """The empty cache of the compiled exact search for an ``n x n`` grid (see
     :mod:`hinav.planning.kernels`): per cell its start (``-1``: not computed) and length
-    in a pool of candidate positions [m], and the pool's fill level."""
-    if n * n > CACHE_CELLS:
+    in a pool of candidate positions [m], and the pool's fill level; ``n = None`` (no
+    cache), empty arrays."""
+    if n is None or n * n > CACHE_CELLS:
         none = np.empty(0, dtype=np.int64)
         return (none, none, np.empty(0), np.empty(0), np.zeros(1, dtype=np.int64))
     return (
@@ -170,10 +175,19 @@ class ClearanceField:
         center: ``(2,)`` centre of the local grid [m].
         half_size: Half the side of the local grid [m].
         resolution: Cell size [m].
+        cache: Keep the exact search's per-cell candidate lists (compiled kernels): worth
+            it for a field queried over many DWA evaluations (a local path's generation),
+            not for one cycle's.
     """
 
     def __init__(
-        self, view: ObstacleView, center: FloatArray, half_size: float, resolution: float = 0.05
+        self,
+        view: ObstacleView,
+        center: FloatArray,
+        half_size: float,
+        resolution: float = 0.05,
+        *,
+        cache: bool = False,
     ) -> None:
         self.view = view
         self.resolution = float(resolution)
@@ -201,7 +215,7 @@ class ClearanceField:
                         *(float(self.origin[0]), float(self.origin[1]), 1.0 / resolution),
                         *(self.resolution, n, built[0], built[1], not bool(np.all(inside))),
                         *(self.error_bound, *built[2:]),
-                        *_exact_cache(n),
+                        *_exact_cache(n if cache else None),
                     )
                 else:
                     near = pts[owner[ri, ci].ravel()]
