@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -272,30 +274,33 @@ def test_the_trace_names_the_state_and_the_transition_each_cycle() -> None:
 
 
 def test_turning_to_and_fro_on_the_spot_is_a_stall() -> None:
-    """A tracker that only turns the robot on the spot (rotate to heading and the MPC
-    disagreeing over a path that curls) makes no progress: after stall_time plus a half
-    turn and a second the layer calls it stalled; standing still, after stall_time."""
-    p = layer()
-    stall = p.config.stall_time
-    turning = np.pi / p.robot.limits.max_yaw_rate + 1.0
-    pose = np.array([1.0, 0.0, 0.0])
+    """A tracker that only turns the robot to and fro on the spot (rotate to heading and the
+    MPC disagreeing over a path that curls) makes no progress: after stall_time plus a
+    second the layer calls it stalled. Turning on one way (the safety layer turning the
+    robot clear) is progress, and so is driving."""
+    stall = layer().config.stall_time
 
-    def at(t: float, velocity: tuple[float, float], moved: float = 0.0) -> bool:
-        o = Observation(
-            time=t,
-            pose=pose + np.array([moved, 0.0, 0.0]),
-            velocity=np.array(velocity),
-            scan=scan_of(np.zeros((0, 2)), pose, t),
-        )
-        return p.stalled(o)
+    def run(yaw_at: Any, until: float, moved_at: float | None = None) -> float | None:
+        p = layer()
+        p.memory.still_since = p.memory.moved_since = 0.0
+        p.memory.drive_anchor = np.array([1.0, 0.0, 0.0])
+        t = 0.0
+        while t < until:
+            x = 1.0 + (0.2 if moved_at is not None and t >= moved_at else 0.0)
+            pose = np.array([x, 0.0, yaw_at(t)])
+            o = Observation(
+                time=t,
+                pose=pose,
+                velocity=np.array([0.03 if int(t * 10) % 7 == 0 else 0.0, 1.0]),  # blips
+                scan=scan_of(np.zeros((0, 2)), pose, t),
+            )
+            if p.stalled(o):
+                return t
+            t = round(t + 0.1, 10)
+        return None
 
-    p.memory.still_since = p.memory.moved_since = 0.0
-    p.memory.drive_anchor = pose[:2].copy()
-    t = 0.0
-    while t < stall + turning - 0.15:
-        assert not at(t, (0.03 if int(t * 10) % 7 == 0 else 0.0, 1.0))  # speed blips too
-        t += 0.1
-    assert at(stall + turning + 0.05, (0.0, -1.0))
-    # driving on resets it
-    assert not at(stall + turning + 0.1, (0.2, 0.0), moved=0.2)
-    assert at(2 * stall + turning + 0.3, (0.0, 0.0), moved=0.2)  # then standing: stall_time
+    to_and_fro = run(lambda t: 0.8 * np.sin(1.25 * t), 20.0)
+    assert to_and_fro is not None and stall + 1.0 <= to_and_fro <= stall + 1.0 + 2.6
+    assert run(lambda t: 0.5 * t, 6.0) is None  # one way round: 3 rad in 6 s
+    late = run(lambda t: 0.8 * np.sin(1.25 * t), 20.0, moved_at=3.0)  # drove off at 3 s
+    assert late is not None and late >= 3.0 + stall + 1.0

@@ -47,7 +47,6 @@ otherwise it asks the tracker to stop (reference speed 0) and tries again after
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -440,7 +439,8 @@ class HierarchicalPlanner:
             mem.avoid_since = obs.time
         mem.failed_in_a_row = 0
         mem.still_since = mem.moved_since = obs.time
-        mem.drive_anchor = np.asarray(obs.pose[:2], dtype=float).copy()
+        mem.drive_anchor = np.asarray(obs.pose, dtype=float).copy()
+        mem.turned = 0.0
         mem.anchor = np.asarray(obs.pose, dtype=float).copy()
         mem.version += 1
 
@@ -464,21 +464,27 @@ class HierarchicalPlanner:
 
     def stalled(self, obs: Observation) -> bool:
         """Whether the robot's velocity has stayed near zero for ``stall_time``, or it has
-        driven less than :data:`STALL_DISTANCE` for ``stall_time`` plus the time of a half
-        turn and a second (turning on the spot, a tracker turning it to and fro, goes
-        nowhere); the timers restart when it moves (drives, for the second), and with
-        each path."""
+        neither driven :data:`STALL_DISTANCE` nor turned farther from its heading when it
+        last drove (by :data:`STALL_TURN` beyond the farthest so far) for ``stall_time``
+        plus a second: a tracker turning it to and fro on the spot goes nowhere, a turn
+        one way (the safety layer's, a turn to the path's heading) is progress. The timers
+        restart when it moves (makes such progress, for the second), and with each path."""
         mem = self.memory
         if abs(float(obs.velocity[0])) > 0.02 or abs(float(obs.velocity[1])) > 0.05:
             mem.still_since = obs.time
-        here = np.asarray(obs.pose[:2], dtype=float)
+        pose = np.asarray(obs.pose, dtype=float)
         a = mem.drive_anchor
-        if a is None or not float(np.hypot(here[0] - a[0], here[1] - a[1])) <= STALL_DISTANCE:
-            mem.drive_anchor = here.copy()  # drove STALL_DISTANCE (or no anchor, no pose)
+        if a is None or not float(np.hypot(pose[0] - a[0], pose[1] - a[1])) <= STALL_DISTANCE:
+            mem.drive_anchor = pose.copy()  # drove STALL_DISTANCE (or no anchor, no pose)
             mem.moved_since = obs.time
-        turning = math.pi / self.robot.limits.max_yaw_rate + 1.0
+            mem.turned = 0.0
+        else:
+            turned = abs(float(wrap_angle(pose[2] - a[2])))
+            if turned > mem.turned + STALL_TURN:
+                mem.turned = turned
+                mem.moved_since = obs.time
         stall = self.config.stall_time
-        return obs.time - mem.still_since >= stall or obs.time - mem.moved_since >= stall + turning
+        return obs.time - mem.still_since >= stall or obs.time - mem.moved_since >= stall + 1.0
 
     def at_goal(self, obs: Observation) -> bool:
         """Within the goal tolerance of the goal (false for a non-finite pose)."""

@@ -297,7 +297,8 @@ class EpisodeMemory:
         approach_at: When the last approach path was made.
         still_since: Since when the robot has been standing.
         moved_since: Since when the robot has not driven (turning in place included).
-        drive_anchor: ``(2,)`` where it last drove from [m], or ``None``.
+        drive_anchor: ``(3,)`` the pose it last drove from, or ``None``.
+        turned: The farthest it has turned from that pose's heading since [rad].
         anchor: ``(3,)`` the pose progress is measured from, or ``None``.
         last_command: ``(2,)`` the robot's velocity this cycle.
         replans: Replans that ran (deferrals not counted).
@@ -325,6 +326,7 @@ class EpisodeMemory:
     still_since: float = 0.0
     moved_since: float = 0.0
     drive_anchor: FloatArray | None = None
+    turned: float = 0.0
     anchor: FloatArray | None = None
     last_command: FloatArray = field(default_factory=lambda: np.zeros(2))
     replans: int = 0
