@@ -67,4 +67,47 @@ def _sign(x: float) -> float:
     return float((x > 0) - (x < 0))
 
 
-__all__ = ["drive_response"]
+class Actuation:
+    """A drive's dead time and first-order lag on each command (a robot property).
+
+    Real bases do not take a command at once: it reaches the motor controllers a little
+    later (``delay`` [s]: bus, driver and control-loop latency), and the velocity loop
+    follows it with a time constant (``time_constant`` [s]). Each physics step of ``dt``
+    the command sent ``delay`` earlier enters a filter ``u += (c - u) (1 - exp(-dt / tau))``
+    whose output the drive follows within its acceleration limits
+    (:func:`drive_response`). Both 0 (the default): the command is followed at once, the
+    exact kinematic plant. The delay is rounded to whole physics steps.
+
+    Args:
+        delay: Dead time [s] (>= 0).
+        time_constant: Time constant of the lag [s] (>= 0).
+        dt: The physics step [s].
+    """
+
+    def __init__(self, delay: float, time_constant: float, dt: float) -> None:
+        from collections import deque
+
+        self.steps = max(round(delay / dt), 0) if dt > 0 else 0
+        self.alpha = 1.0 if time_constant <= 0 else 1.0 - float(np.exp(-dt / time_constant))
+        self.active = self.steps > 0 or self.alpha < 1.0
+        self._queue: deque[FloatArray] = deque()
+        self._state = np.zeros(2)
+
+    def reset(self) -> None:
+        """Forget the commands in flight (the robot at rest)."""
+        self._queue.clear()
+        self._state = np.zeros(2)
+
+    def __call__(self, command: FloatArray) -> FloatArray:
+        """The target the drive follows this physics step when ``command`` ``(2,)`` is sent."""
+        if not self.active:
+            return command
+        c = np.asarray(command, dtype=float)
+        if self.steps > 0:
+            self._queue.append(c.copy())
+            c = self._queue.popleft() if len(self._queue) > self.steps else np.zeros(2)
+        self._state = self._state + (c - self._state) * self.alpha
+        return self._state.copy()
+
+
+__all__ = ["Actuation", "drive_response"]

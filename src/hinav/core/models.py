@@ -414,11 +414,15 @@ class Robot:
         footprint: Outline used for collisions and clearance.
         safety_margin: Extra distance [m] the planners keep from obstacles on top of the
             footprint (the paper inflates obstacles by 0.1 m).
+        actuation_delay: The drive's dead time on each command [s] (simulated plant).
+        actuation_time_constant: The drive's first-order lag on each command [s].
     """
 
     model: Unicycle
     footprint: Footprint
     safety_margin: float = 0.1
+    actuation_delay: float = 0.0
+    actuation_time_constant: float = 0.0
 
     @property
     def limits(self) -> RobotLimits:

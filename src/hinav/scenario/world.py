@@ -45,6 +45,17 @@ _BOUNDS = {
 """Largest magnitudes of the robot's limits, with their units."""
 
 
+class ActuationSpec(Config):
+    """``robot.actuation``: how the drive follows a command (see
+    :class:`hinav.core.drive.Actuation`). Both 0, the default: at once (the exact plant).
+    A typical differential-drive base: ``delay: 0.05``, ``time_constant: 0.1``."""
+
+    delay: NonNegFloat = Field(0.0, le=1.0, description="Dead time on each command [s].")
+    time_constant: NonNegFloat = Field(
+        0.0, le=10.0, description="First-order lag of the velocity loop [s]."
+    )
+
+
 class RobotSpec(RobotLimits):
     """``robot:``: model, footprint and limits (the limits are :class:`RobotLimits`)."""
 
@@ -59,6 +70,10 @@ class RobotSpec(RobotLimits):
     )
     safety_margin: NonNegFloat = Field(
         0.1, description="Distance kept from obstacles on top of the footprint [m]."
+    )
+    actuation: ActuationSpec = Field(
+        default_factory=ActuationSpec,
+        description="The drive's dead time and lag on each command (realistic actuation).",
     )
     wheelbase: Length = Field(0.3, description="Bicycle only: axle distance L_f + L_r [m].")
     max_steer: PosFloat = Field(0.6, lt=float(np.pi / 2), description="Bicycle only: [rad].")
@@ -95,7 +110,13 @@ class RobotSpec(RobotLimits):
             footprint = Footprint(polygon=np.asarray(self.footprint, dtype=float))
         else:
             footprint = Footprint.circle(self.radius if self.radius is not None else 0.15)
-        return Robot(model=model, footprint=footprint, safety_margin=self.safety_margin)
+        return Robot(
+            model=model,
+            footprint=footprint,
+            safety_margin=self.safety_margin,
+            actuation_delay=self.actuation.delay,
+            actuation_time_constant=self.actuation.time_constant,
+        )
 
 
 class CircleSpec(Config):

@@ -30,7 +30,7 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.core.collision import clearance, footprint_collides, out_of_bounds
-from hinav.core.drive import drive_response
+from hinav.core.drive import Actuation, drive_response
 from hinav.core.geometry import wrap_angle, wrap_angle_scalar
 from hinav.core.lidar import Lidar, Scan
 from hinav.core.observation import Observation
@@ -104,6 +104,9 @@ class Simulator:
         self.world = scenario.world
         self.settings = scenario.spec.sim
         self.lidar = Lidar(scenario.lidar)
+        self.actuation = Actuation(
+            self.robot.actuation_delay, self.robot.actuation_time_constant, self.settings.dt
+        )
         self._progress = _ProgressChecker(
             self.settings.progress.distance, self.settings.progress.time
         )
@@ -132,6 +135,7 @@ class Simulator:
             seed = self.scenario.spec.seed
         self._rng = np.random.default_rng(np.random.SeedSequence(seed))
         self.faults.reset(seed)
+        self.actuation.reset()
         self.pose = np.array(self.scenario.start, dtype=float)
         self.velocity = np.zeros(2)
         self.time = 0.0
@@ -159,7 +163,7 @@ class Simulator:
         cmd = self.robot.model.saturate(cmd)
         self.faults.begin_period(self.time, self.pose)
         for _ in range(self.settings.substeps):
-            self._physics_step(self.faults.command(cmd, self.time))
+            self._physics_step(self.actuation(self.faults.command(cmd, self.time)))
             if self.status is not Status.RUNNING:
                 break
         if self.status is Status.RUNNING:
