@@ -37,15 +37,19 @@ def _sim(actuation: dict[str, float]) -> Simulator:
         {
             "name": "step",
             "robot": {
-                "radius": 0.15, "max_speed": 1.0, "max_accel": 100.0, "max_decel": 100.0,
-                "max_yaw_accel": 100.0, "actuation": actuation,
+                "radius": 0.15,
+                "max_speed": 1.0,
+                "max_accel": 100.0,
+                "max_decel": 100.0,
+                "max_yaw_accel": 100.0,
+                "actuation": actuation,
             },
             "start": [0.0, 0.0, 0.0],
             "goal": [50.0, 0.0],
             "global_path": {"points": [[0.0, 0.0], [50.0, 0.0]]},
             "world": {"bounds": [-5.0, -5.0, 55.0, 5.0]},
             "sim": {"dt": 0.02, "control_period": 0.1, "max_time": 10.0},
-        }  # fmt: skip
+        }
     )
     sim = Simulator(build_scenario(spec))
     sim.reset(seed=0)
