@@ -10,6 +10,8 @@ bicycle's steering limit, :meth:`~hinav.core.models.Unicycle.saturate`).
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from hinav._types import FloatArray
@@ -85,8 +87,6 @@ class Actuation:
     """
 
     def __init__(self, delay: float, time_constant: float, dt: float) -> None:
-        from collections import deque
-
         self.steps = max(round(delay / dt), 0) if dt > 0 else 0
         self.alpha = 1.0 if time_constant <= 0 else 1.0 - float(np.exp(-dt / time_constant))
         self.active = self.steps > 0 or self.alpha < 1.0

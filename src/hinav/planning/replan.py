@@ -209,25 +209,25 @@ def replan(
         if via is not None:
             best = via
             attempts += 1
-    detoured: FloatArray | None = None
+    detour = None
     if (
         best is None
         and cfg.detour
         and mem.failed_in_a_row + 1 >= cfg.detour_after
         and not control.expired
     ):
-        found = detour_path(layer, obs.pose[:2], view, float(s_block[1]) + 0.5)
-        if found is not None:
-            detoured = found[1]
+        detour = detour_path(layer, obs.pose[:2], view, float(s_block[1]) + 0.5)
+        if detour is not None:
             attempts += 1
     if tr is not None:
         tr["replan"] = {"reason": str(reason), "attempts": attempts, **choice.trace()}
     mem.replans += 1
-    if detoured is not None and found is not None:
+    if detour is not None:
+        path, goal = detour
         if tr is not None:
             tr["replan"]["status"] = "detour"
-            tr["local_path"] = found[0].points.tolist()
-        return Attempt(Outcome.LOCAL_PATH, path=found[0], reached=True, subgoal=detoured)
+            tr["local_path"] = path.points.tolist()
+        return Attempt(Outcome.LOCAL_PATH, path=path, reached=True, subgoal=goal)
     mem.plan_time = obs.time
     if best is None:
         stuck = replace(sit, subgoal=choice.best)

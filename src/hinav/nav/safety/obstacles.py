@@ -31,21 +31,46 @@ from hinav.planning.tracking import MovingObstacleTracker
 def static_points(obs: Observation, reach: float, config: SafetyConfig) -> FloatArray:
     """Scan points ``(P, 2)`` [m] within ``reach`` [m] of the robot, without isolated ones
     (``config.neighbor_radius``, ``config.min_neighbors``)."""
+    return _within(*_scan_points(obs), reach, config, None)
+
+
+def _scan_points(obs: Observation) -> tuple[FloatArray, FloatArray]:
+    """The scan's finite world-frame points ``(P, 2)`` [m] and their distances ``(P,)``
+    [m] to the robot."""
     with np.errstate(invalid="ignore"):
         pts = obs.scan.points()
     pts = pts[np.all(np.isfinite(pts), axis=1)]
+    return pts, np.hypot(pts[:, 0] - obs.pose[0], pts[:, 1] - obs.pose[1])
+
+
+def _within(
+    pts: FloatArray,
+    d: FloatArray,
+    reach: float,
+    config: SafetyConfig,
+    compiled: ModuleType | None,
+) -> FloatArray:
+    """The points of ``pts`` (distances ``d`` [m]) within ``reach`` [m] that have
+    ``min_neighbors`` others within ``neighbor_radius`` (among those within ``reach``
+    plus that radius): a KD-tree query, or the ``compiled`` kernels' sweep along x, which
+    keeps the same points."""
     if not len(pts):
         return pts
-    cfg = config
-    d = np.hypot(pts[:, 0] - obs.pose[0], pts[:, 1] - obs.pose[1])
-    inside = d <= reach + cfg.neighbor_radius
+    inside = d <= reach + config.neighbor_radius
     near, d = pts[inside], d[inside]
-    if cfg.min_neighbors > 0 and len(near):
-        k = cfg.min_neighbors + 1
+    if config.min_neighbors > 0 and len(near):
+        k = config.min_neighbors + 1
         if len(near) < k:
             return np.zeros((0, 2))
-        dist, _ = cKDTree(near).query(near, k=k)
-        keep = np.asarray(dist).reshape(len(near), k)[:, -1] <= cfg.neighbor_radius
+        if compiled is None:
+            dist, _ = cKDTree(near).query(near, k=k)
+            keep = np.asarray(dist).reshape(len(near), k)[:, -1] <= config.neighbor_radius
+        else:
+            order = np.argsort(near[:, 0], kind="stable")
+            xs = np.ascontiguousarray(near[order, 0])
+            ys = np.ascontiguousarray(near[order, 1])
+            keep = np.empty(len(near), dtype=bool)
+            keep[order] = compiled.crowded(xs, ys, float(config.neighbor_radius), k)
         near, d = near[keep], d[keep]
     return np.asarray(near[d <= reach], dtype=float)
 
@@ -73,39 +98,11 @@ class ScanPoints:
         """:func:`static_points` ``(P, 2)`` [m] within ``reach`` [m] of the robot."""
         if reach in self._within:
             return self._within[reach]
-        compiled = kernels()
-        if compiled is None:
-            out = static_points(self.obs, reach, self.config)
-        else:
-            out = self._filter(compiled, reach)
+        if self._points is None:
+            self._points, self._distance = _scan_points(self.obs)
+        out = _within(self._points, self._distance, reach, self.config, kernels())
         self._within[reach] = out
         return out
-
-    def _filter(self, compiled: ModuleType, reach: float) -> FloatArray:
-        pts, d = self._points, self._distance
-        if pts is None:
-            with np.errstate(invalid="ignore"):
-                pts = self.obs.scan.points()
-            pts = pts[np.all(np.isfinite(pts), axis=1)]
-            pose = self.obs.pose
-            d = np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])
-            self._points, self._distance = pts, d
-        if not len(pts):
-            return pts
-        cfg = self.config
-        inside = d <= reach + cfg.neighbor_radius
-        near, d = pts[inside], d[inside]
-        if cfg.min_neighbors > 0 and len(near):
-            k = cfg.min_neighbors + 1
-            if len(near) < k:
-                return np.zeros((0, 2))
-            order = np.argsort(near[:, 0], kind="stable")
-            xs = np.ascontiguousarray(near[order, 0])
-            ys = np.ascontiguousarray(near[order, 1])
-            keep = np.empty(len(near), dtype=bool)
-            keep[order] = compiled.crowded(xs, ys, float(cfg.neighbor_radius), k)
-            near, d = near[keep], d[keep]
-        return np.asarray(near[d <= reach], dtype=float)
 
 
 def moving_points(
