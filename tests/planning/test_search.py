@@ -165,10 +165,12 @@ def test_the_local_paths_of_aisles_replans_are_the_same_generated_over_cycles() 
         mp.setattr(DWAPlanner, "path_search", recording)
         run_episode(scenario)
     assert len(recorded) >= 10
-    for dwa, pose, vel, goal, view, last, _control in recorded[:: max(len(recorded) // 12, 1)]:
-        whole = dwa.generate_path(pose, vel, goal, view, last)
+    for dwa, pose, vel, goal, view, last, _control, movers in recorded[
+        :: max(len(recorded) // 12, 1)
+    ]:
+        whole = dwa.generate_path(pose, vel, goal, view, last, movers)
         for budget in (1, 5):
-            search = BudgetedSearch(dwa.path_search(pose, vel, goal, view, last))
+            search = BudgetedSearch(dwa.path_search(pose, vel, goal, view, last, None, movers))
             while not search.advance(budget):
                 pass
             assert search.result is not None and same_result(search.result, whole)

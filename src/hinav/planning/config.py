@@ -15,8 +15,10 @@ from pydantic import Field, SerializeAsAny, ValidationInfo, field_validator
 
 from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt, Str
 from hinav.planning.dwa_config import DWAConfig
+from hinav.planning.prediction import PredictionConfig
 from hinav.planning.subgoal import SUBGOALS
 from hinav.planning.tracking import TrackingConfig
+from hinav.planning.yielding import YieldConfig
 
 
 class PlannerConfig(Config):
@@ -151,6 +153,14 @@ class PlannerConfig(Config):
         "(null: none). For a real robot: the log then depends on the machine's speed [s].",
     )
     tracking: TrackingConfig = Field(default_factory=TrackingConfig)
+    prediction: PredictionConfig = Field(
+        default_factory=PredictionConfig,
+        description="How the tracked movers are predicted (with track_moving).",
+    )
+    yielding: YieldConfig = Field(
+        default_factory=YieldConfig,
+        description="Waiting for a mover that crosses the path (with track_moving).",
+    )
 
     @field_validator("subgoal")
     @classmethod

@@ -22,12 +22,9 @@ it can always back away.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
-
 import numpy as np
 
-from hinav._types import BoolArray, FloatArray
+from hinav._types import FloatArray
 from hinav.core.models import Robot, Unicycle
 from hinav.interfaces.planning import LocalPathStatus
 from hinav.planning import backend
@@ -45,114 +42,13 @@ from hinav.planning.dwa_config import (
     DWAConfig,
     GeneratorConfig,
 )
+from hinav.planning.dwa_result import CriticBreakdown, DWAResult, LocalPathResult
 from hinav.planning.perception import ClearanceField, ObstacleView
+from hinav.planning.prediction import MoverPrediction
 from hinav.planning.search import Search, SearchControl, run_search
 from hinav.planning.window import admissible, dynamic_window, sample_window
 
 _EMPTY = np.empty(0)
-
-
-@dataclass
-class CriticBreakdown:
-    """One critic's scores over all candidates: raw, normalised (``rho``) and weighted."""
-
-    name: str
-    weight: float
-    raw: FloatArray
-    normalized: FloatArray
-    weighted: FloatArray
-
-
-@dataclass
-class DWAResult:
-    """One DWA cycle.
-
-    Attributes:
-        ok: Whether an admissible candidate exists.
-        command: ``(2,)`` the chosen (v, omega), or a braking command when none is admissible.
-        index: The chosen candidate, or -1.
-        controls: ``(K, 2)`` candidates.
-        trajectories: ``(K, T + 1, 3)`` rollouts.
-        clearance: ``(K,)`` smallest clearance along each rollout [m].
-        free_distance: ``(K,)`` arc length before the first collision [m] (inf: none).
-        valid: ``(K,)`` admissible and collision-free.
-        reason: ``(K,)`` codes: 0 valid, 1 steering limit, 2 braking (V_a), 3 collision.
-        score: ``(K,)`` total weighted score (``-inf`` where invalid).
-        breakdown: Per-critic scores.
-    """
-
-    ok: bool
-    command: FloatArray
-    index: int
-    controls: FloatArray
-    trajectories: FloatArray
-    clearance: FloatArray
-    free_distance: FloatArray
-    valid: BoolArray
-    reason: np.ndarray
-    score: FloatArray
-    breakdown: list[CriticBreakdown] = field(default_factory=list)
-
-    REASONS = ("valid", "steering", "braking", "collision")
-
-    def rejection_shares(self) -> dict[str, float]:
-        """Share of the candidates each rule rejected (and the valid share)."""
-        k = max(len(self.reason), 1)
-        return {
-            name: float(np.count_nonzero(self.reason == i)) / k
-            for i, name in enumerate(self.REASONS)
-        }
-
-    def chosen_breakdown(self) -> dict[str, dict[str, float]]:
-        """The chosen candidate's raw / normalised / weighted score per critic."""
-        if self.index < 0:
-            return {}
-        i = self.index
-        return {
-            b.name: {
-                "raw": float(b.raw[i]),
-                "normalized": float(b.normalized[i]),
-                "weighted": float(b.weighted[i]),
-                "weight": b.weight,
-            }
-            for b in self.breakdown
-        }
-
-    def trace(self) -> dict[str, Any]:
-        return {
-            "ok": self.ok,
-            "command": self.command.tolist(),
-            "critics": self.chosen_breakdown(),
-            "rejected": self.rejection_shares(),
-            "candidates": len(self.controls),
-        }
-
-
-@dataclass
-class LocalPathResult:
-    """A generated local path.
-
-    Attributes:
-        status: ``reached``, ``blocked`` (no admissible velocity at rest), ``stalled`` (no
-            progress, or circling) or ``timeout`` (time/length limit). When no velocity is
-            admissible while moving, the simulated robot brakes and the search goes on.
-        poses: ``(M, 3)`` the simulated robot's poses from the start [m, m, rad].
-        commands: ``(M - 1, 2)`` the command in force at each pose.
-        iterations: DWA cycles run.
-        distance_to_goal: Distance from the last pose to the sub-goal [m].
-        first: The first cycle's result (for the decision trace).
-    """
-
-    status: LocalPathStatus
-    poses: FloatArray
-    commands: FloatArray
-    iterations: int
-    distance_to_goal: float
-    first: DWAResult | None
-
-    @property
-    def reached(self) -> bool:
-        return self.status is LocalPathStatus.REACHED
 
 
 class DWAPlanner:
@@ -334,6 +230,8 @@ class DWAPlanner:
         w_samples: int | None = None,
         margin: float | None = None,
         predict_time: float | None = None,
+        movers: MoverPrediction | None = None,
+        time_offset: float = 0.0,
     ) -> DWAResult:
         """One DWA cycle from ``pose`` at ``velocity`` towards ``target``.
 
@@ -349,6 +247,10 @@ class DWAPlanner:
             margin: Clearance to keep [m] (default: the planner's margin).
             predict_time: Prediction time [s] (default: config); the rollouts keep their
                 number of steps, so their step grows with it.
+            movers: The movers' prediction: each rollout state is checked against their
+                predicted discs at its own time (``time_offset`` plus its time along
+                the rollout after the prediction's start), or ``None``.
+            time_offset: When ``pose`` is, after the prediction's start [s].
         """
         cfg = self.config
         lim = self.robot.limits
@@ -367,6 +269,11 @@ class DWAPlanner:
         threshold = keep if now >= keep else max(now - 1e-3, 0.0)
         sweep = self._sweep(pose, controls, traj, field, threshold, step)
         clearance, t_hit, arc_free = sweep
+        if movers is not None and len(movers):
+            clearance, t_hit = movers.fold_into_rollouts(
+                pose, traj, self._offsets, self.circle_radius, time_offset, step, keep,
+                clearance, t_hit,
+            )  # fmt: skip
         speed = np.abs(controls[:, 0])
         free = np.full(k, np.inf)
         collides = np.isfinite(t_hit)
@@ -439,6 +346,7 @@ class DWAPlanner:
         subgoal: FloatArray,
         view: ObstacleView,
         last_command: FloatArray,
+        movers: MoverPrediction | None = None,
     ) -> LocalPathResult:
         """Simulate DWA cycles from ``pose`` until the sub-goal is reached (or not).
 
@@ -448,8 +356,11 @@ class DWAPlanner:
             subgoal: ``(2,)`` the sub-goal [m].
             view: The known obstacles (one clearance grid is built for the whole search).
             last_command: ``(2,)`` the command in force (curvature continuity).
+            movers: The movers' prediction (see :meth:`path_search`), or ``None``.
         """
-        return run_search(self.path_search(pose, velocity, subgoal, view, last_command))
+        return run_search(
+            self.path_search(pose, velocity, subgoal, view, last_command, None, movers)
+        )
 
     def path_search(
         self,
@@ -459,12 +370,15 @@ class DWAPlanner:
         view: ObstacleView,
         last_command: FloatArray,
         control: SearchControl | None = None,
+        movers: MoverPrediction | None = None,
     ) -> Search[LocalPathResult]:
         """:meth:`generate_path` as a resumable search: a generator that yields before each
         DWA evaluation and returns the :class:`LocalPathResult`, so a caller can spread
         one generation over several control cycles (see :class:`~hinav.planning.search.
         BudgetedSearch`). Run to its end it returns exactly what :meth:`generate_path` does;
         once ``control`` says it expired it returns the path driven so far (``timeout``).
+        With ``movers`` each evaluation checks its rollouts against the movers' predicted
+        discs at the time the path reaches them (the path's own timing from its start).
         """
         gen = self.config.generator
         goal = np.asarray(subgoal, dtype=float)[:2]
@@ -519,6 +433,8 @@ class DWAPlanner:
                 w_samples=gen.w_samples,
                 margin=self.margin + gen.extra_margin,
                 predict_time=predict,
+                movers=movers,
+                time_offset=(len(poses) - 1) * roll_step,
             )
             if first is None:
                 first = res

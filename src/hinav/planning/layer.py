@@ -61,7 +61,9 @@ from hinav.interfaces.planning import ReferenceKind
 from hinav.interfaces.types import Mode, PlanOutput, Reference, StackContext
 from hinav.planning.config import PlannerConfig
 from hinav.planning.dwa import DWAPlanner
+from hinav.planning.movers import MoverPlanning
 from hinav.planning.perception import ObstacleView
+from hinav.planning.prediction import MoverPrediction
 from hinav.planning.recoveries import (
     BackOff,
     GoalApproach,
@@ -92,6 +94,7 @@ from hinav.planning.states import (
 )
 from hinav.planning.subgoal import make_selector
 from hinav.planning.tracking import MovingObstacleTracker
+from hinav.planning.yielding import YieldVerdict
 
 
 def _lateral_and_heading(path: Path, s: float, pose: FloatArray) -> tuple[float, float]:
@@ -129,6 +132,9 @@ class HierarchicalPlanner:
         self._gproj = ProjectionTracker()
         self._lproj = ProjectionTracker()
         self.movers = MovingObstacleTracker(config.tracking)
+        bounding = float(np.max(np.hypot(*self.offsets.T))) + self.radius
+        self.people = MoverPlanning(config, bounding, self.robot.limits)
+        """The movers' prediction, who crosses the path, and yielding to them."""
         self.approach = GoalApproach()
         self.backoff = BackOff()
         self.unstick = Unstick()
@@ -144,6 +150,7 @@ class HierarchicalPlanner:
         self._gproj.reset()
         self._lproj.reset()
         self.movers.reset()
+        self.people.reset()
         self.memory = EpisodeMemory()
 
     @property
@@ -188,17 +195,11 @@ class HierarchicalPlanner:
         view = ObstacleView.from_scan(obs.scan, self.context.prior)
         moving = 0
         if cfg.track_moving:
-            moving = len(
-                self.movers.update(self._unmapped(view), obs.time, view.origin, obs.scan.range_max)
+            tracks = self.movers.update(
+                self._unmapped(view), obs.time, view.origin, obs.scan.range_max
             )
-            predicted = self.movers.predicted_points()
-            if len(predicted):
-                view = ObstacleView(
-                    points=np.vstack([view.points, predicted]),
-                    prior=view.prior,
-                    time=view.time,
-                    origin=view.origin,
-                )
+            moving = len(tracks)
+            view = self.people.view(view, tracks, obs, self.movers, self._followed(), mem.state)
         gp = self._gproj.project(self.global_path, obs.pose, 0)
         risk = self._risk(gp.s, view, self.margin)
         info: dict[str, float | int | str] = {
@@ -236,6 +237,7 @@ class HierarchicalPlanner:
         state = mem.state
         # a replan going on is planned from where the robot was: wait for it, slowing down
         waiting = mem.search is not None and cfg.search_wait
+        verdict = self._yield(obs, gp.s, waiting)
         if state.follows_local:
             assert mem.local is not None
             ref = Reference(
@@ -251,8 +253,16 @@ class HierarchicalPlanner:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
-        info["planner_state"] = state.label
+        if verdict is not None and verdict.yielding:
+            ref = replace(ref, speed=min(ref.speed, verdict.speed))
+        yielding = verdict is not None and verdict.yielding
+        info["planner_state"] = "yield" if yielding else state.label
         info["replans"] = mem.replans
+        info["crossing_movers"] = int(np.count_nonzero(self.people.crossing))
+        if tr is not None:
+            tr["movers"] = self.people.trace()
+            if verdict is not None:
+                tr["yield"] = verdict.trace()
         if tr is not None:
             tr["subgoal"] = None if mem.subgoal is None else mem.subgoal.tolist()
             tr["mode"] = str(state.mode)
@@ -260,6 +270,40 @@ class HierarchicalPlanner:
             tr["state"] = str(state)
             tr["transition"] = str(step.name)
         return PlanOutput(mode=state.mode, reference=ref, trace=tr, info=info)
+
+    # ------------------------------------------------------------------ movers
+    @property
+    def prediction(self) -> MoverPrediction:
+        """The movers as predicted this cycle (read by the DWA and the sub-goal selection)."""
+        return self.people.prediction
+
+    def _followed(self) -> Path:
+        """The path the robot follows: its local path, else the global path."""
+        mem = self.memory
+        return mem.local if mem.state.follows_local and mem.local is not None else self.global_path
+
+    def _yield(self, obs: Observation, s_global: float, waiting: bool) -> YieldVerdict | None:
+        """This cycle's yielding verdict on the path followed (``None``: the state does
+        not drive); while yielding the stall timers stand still."""
+        mem = self.memory
+        state = mem.state
+        if not self.config.track_moving or state.stops or state is PlannerState.BACKOFF:
+            waiting = True
+        if waiting or not np.all(np.isfinite(obs.pose)):
+            self.people.yielder.reset()
+            return None
+        s = s_global
+        if state.follows_local:
+            assert mem.local is not None
+            s = self._lproj.project(mem.local, obs.pose, mem.version).s
+        verdict = self.people.decide(
+            self._followed(), s, float(obs.velocity[0]), self.speed, obs.time
+        )
+        if verdict.yielding:  # waiting for a mover is not standing on a dead path
+            pose = np.asarray(obs.pose, dtype=float).copy()
+            mem.still_since = mem.moved_since = obs.time
+            mem.anchor, mem.drive_anchor, mem.turned = pose, pose.copy(), 0.0
+        return verdict
 
     # ------------------------------------------------------------------ pieces
     def _risk(self, s: float, view: ObstacleView, threshold: float) -> Risk:

@@ -119,14 +119,14 @@ def via_path(
             continue
         tried.add(side)
         first = yield from layer.dwa.path_search(
-            obs.pose, obs.velocity, via, view, last_command, control
+            obs.pose, obs.velocity, via, view, last_command, control, layer.prediction
         )
         if not first.reached:
             continue
         end = first.poses[-1]
         v_end = first.commands[-1] if len(first.commands) else obs.velocity
         second = yield from layer.dwa.path_search(
-            end, v_end, choice.points[0], view, v_end, control
+            end, v_end, choice.points[0], view, v_end, control, layer.prediction
         )
         if not second.reached:
             continue
@@ -170,6 +170,8 @@ def replan(
         radius=layer.radius,
         margin=layer.margin + layer.dwa.config.generator.extra_margin,
         tail=cfg.join_length,
+        movers=layer.prediction,
+        speed=layer.speed,
     )
     choice = layer.selector.select(query)
     if choice.deferred:
@@ -181,7 +183,7 @@ def replan(
     for i in range(min(len(choice.points), cfg.max_attempts)):
         attempts += 1
         res = yield from layer.dwa.path_search(
-            obs.pose, obs.velocity, choice.points[i], view, last_command, control
+            obs.pose, obs.velocity, choice.points[i], view, last_command, control, layer.prediction
         )
         if res.reached:
             best = (res, i)

@@ -42,7 +42,12 @@ from hinav.config import Config, NonNegFloat, PosFloat
 from hinav.core.path import Path
 from hinav.interfaces.planning import SubgoalRule
 from hinav.planning.perception import ObstacleView
+from hinav.planning.prediction import MoverPrediction
 from hinav.registry import Registry
+
+ARRIVAL_WINDOW = 1.5
+"""[s] A sub-goal candidate keeps clear of the movers' predicted discs this long before
+and after the robot would reach it."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +67,10 @@ class SubgoalQuery:
         radius: Covering-circle radius [m].
         margin: Clearance a feasible candidate keeps [m].
         tail: Length of path after a candidate that must be free too [m].
+        movers: The movers' prediction: a feasible candidate also keeps the margin from
+            the movers' predicted discs within ``arrival_window`` [s] of when the robot
+            would get there at ``speed`` [m/s] (where a mover will be), or ``None``.
+        speed: The robot's cruise speed [m/s] (for ``movers``).
     """
 
     path: Path
@@ -75,6 +84,8 @@ class SubgoalQuery:
     radius: float = 0.0
     margin: float = 0.0
     tail: float = 0.0
+    movers: MoverPrediction | None = None
+    speed: float = 0.0
 
     def feasible(self, s: FloatArray) -> np.ndarray:
         """Which candidate arc lengths ``(N,)`` keep the margin, with their tails."""
@@ -86,7 +97,15 @@ class SubgoalQuery:
         steps = np.arange(0.0, self.tail + 1e-9, 0.1) if self.tail > 0 else np.zeros(1)
         grid = np.minimum(s[:, None] + steps[None, :], self.path.length)
         clear, _ = path_clearance(self.path, grid.ravel(), self.view, self.offsets, self.radius)
-        return np.asarray(clear.reshape(grid.shape).min(axis=1) >= self.margin)
+        ok = clear.reshape(grid.shape).min(axis=1) >= self.margin
+        if self.movers is not None and len(self.movers):
+            reach = float(np.max(np.hypot(*self.offsets.T))) + self.radius
+            points = self.path.point_at(s)
+            arrive = np.hypot(*(points - self.position[:2]).T) / max(self.speed, 1e-3)
+            w = ARRIVAL_WINDOW
+            away = self.movers.clearance_between(points, arrive - w, arrive + w) - reach
+            ok &= away >= self.margin
+        return np.asarray(ok)
 
 
 @dataclass

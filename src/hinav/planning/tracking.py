@@ -29,6 +29,7 @@ hits slide along a wall as the robot moves, but the surfaces are still where the
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -84,6 +85,13 @@ class TrackingConfig(Config):
     memory: NonNegFloat = Field(
         6.0, description="Keep off where a moving track has been this recently [s]."
     )
+    trail: NonNegFloat = Field(
+        15.0,
+        le=120.0,
+        description="A track keeps the trail of its centroids this long (at least "
+        "``memory``): the prediction tells a person pacing to and fro from one walking "
+        "past by it [s].",
+    )
     prior_margin: NonNegFloat = Field(
         0.15,
         description="Scan points this close to an obstacle of the known (prior) map are "
@@ -113,6 +121,7 @@ class Track:
     moved_at: float | None = None
     seen_at: float = 0.0
     fit_from: float = -np.inf  # [s] the velocity fit starts here (after a merge or split)
+    ident: int = -1  # the same for the track's whole life (new tracks count up)
 
     @property
     def speed(self) -> float:
@@ -225,11 +234,13 @@ class MovingObstacleTracker:
     tracks: list[Track] = field(default_factory=list)
     time: float | None = None
     history: list[tuple[float, _Surface]] = field(default_factory=list)
+    next_ident: int = 0
 
     def reset(self) -> None:
         self.tracks = []
         self.time = None
         self.history = []
+        self.next_ident = 0
 
     def _old_scan(self, time: float) -> _Surface | None:
         """The stored scan closest to ``baseline`` seconds before ``time``."""
@@ -295,7 +306,8 @@ class MovingObstacleTracker:
                     and shift > 0.5 * cfg.cluster_distance
                 )  # two clusters merged, or one split: the centroid jumps as the size does
                 jumped = resized or float(np.hypot(*measured)) > cfg.max_speed
-                trail = [(tt, c) for tt, c in prev.trail if time - tt <= cfg.memory]
+                keep = max(cfg.trail, cfg.memory)
+                trail = [(tt, c) for tt, c in prev.trail if time - tt <= keep]
                 trail.append((time, centroids[i]))
                 fit_from = time if jumped else prev.fit_from
                 if jumped:  # merged with or split from another cluster: not a measurement
@@ -325,6 +337,7 @@ class MovingObstacleTracker:
                         moved_at=moved_at,
                         seen_at=time,
                         fit_from=fit_from,
+                        ident=prev.ident,
                     )
                 )
                 clusters[i] = np.zeros((0, 2))  # matched
@@ -338,8 +351,10 @@ class MovingObstacleTracker:
                         points=c,
                         trail=[(time, centroid)],
                         seen_at=time,
+                        ident=self.next_ident,
                     )
                 )
+                self.next_ident += 1
         # a moving track that was not seen this scan (occluded, merged with a wall, a
         # dropped scan) is kept for ``memory`` seconds: where it has been is still worth
         # keeping off; for ``coast`` seconds it is predicted to walk on
@@ -363,11 +378,14 @@ class MovingObstacleTracker:
             if t.moved_at is not None and now - t.moved_at <= self.config.memory
         ]
 
-    def predicted_points(self) -> FloatArray:
-        """Moving clusters' points swept along their velocity over the horizon ``(Q, 2)``."""
+    def predicted_points(self, skip: Collection[int] = ()) -> FloatArray:
+        """Moving clusters' points swept along their velocity over the horizon and placed
+        along their trail ``(Q, 2)``, but for the tracks whose ``ident`` is in ``skip``."""
         cfg = self.config
         out: list[FloatArray] = []
         for t in self.moving():
+            if t.ident in skip:
+                continue
             points = t.points
             if self.time is not None and t.seen_at < self.time:
                 out.append(t.points)  # not seen now: keep its last points
@@ -376,8 +394,10 @@ class MovingObstacleTracker:
             n = max(int(np.ceil(travel / cfg.sweep_step)), 1)
             shifts = np.linspace(0.0, cfg.horizon, n + 1)[1:, None] * t.velocity[None, :]
             out.append((points[None, :, :] + shifts[:, None, :]).reshape(-1, 2))
-            if len(t.trail) > 1:
-                past = np.array([c for _, c in t.trail])
+            now = self.time if self.time is not None else t.seen_at
+            recent = [c for tt, c in t.trail if now - tt <= cfg.memory]
+            if len(recent) > 1:
+                past = np.array(recent)
                 offsets = past[_spaced(past, cfg.sweep_step)] - t.centroid
                 out.append((t.points[None, :, :] + offsets[:, None, :]).reshape(-1, 2))
         return np.vstack(out) if out else np.zeros((0, 2))

@@ -91,6 +91,12 @@ class ProgressSpec(Config):
 
     distance: PosFloat = Field(0.3, description="Required movement [m].")
     time: PosFloat = Field(20.0, description="Window [s].")
+    max_yield: PosFloat = Field(
+        60.0,
+        description="Waiting for a crossing mover (the planner yields) does not count as "
+        "being stuck, up to this long without a break; then the episode ends "
+        "``yield_timeout`` [s].",
+    )
 
 
 MAX_PATH_POINTS = 1_000_000

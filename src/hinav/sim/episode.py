@@ -134,6 +134,9 @@ def run_episode(
             if cycle.tracker.prediction is not None:
                 entry["prediction"] = cycle.tracker.prediction.tolist()
             traces.append(entry)
+        sim.set_yielding(cycle.info.get("planner_state") == "yield")
+        if sim.status is not Status.RUNNING:
+            break  # yielded for longer than sim.progress.max_yield
         prev = sim.pose[:2].copy()
         obs, _, terminated, truncated, _info = sim.step(cycle.command)
         odometer += float(np.linalg.norm(sim.pose[:2] - prev))

@@ -24,7 +24,7 @@ METRIC_KEYS = (
     "control_ms_max", "control_ms_overruns", "deadline_overruns", "path_smoothness",
     "velocity_smoothness", "avoidance_time_s", "mode_switches",
     "cycles", "safety_slowdowns", "safety_stops", "safety_evasions", "safety_time_s",
-    "safety_turns", "standstill_s", "standstills",
+    "safety_turns", "standstill_s", "standstills", "yield_s", "yields",
 )  # fmt: skip
 
 REST_SPEED = 0.01
@@ -140,7 +140,18 @@ def episode_metrics(
     out["mode_switches"] = int(np.count_nonzero(np.diff(mode) != 0))
     out.update(safety_metrics(log, dt))
     out.update(standstill_metrics(log, dt, goal, goal_tolerance))
+    out.update(yield_metrics(log, dt))
     return out
+
+
+def yield_metrics(log: EpisodeLog, dt: np.ndarray) -> dict[str, Any]:
+    """Time the planner yielded to a crossing mover (``planner_state`` ``yield``):
+    ``yield_s`` [s], and ``yields``, how many times it started to."""
+    if "planner_state" not in log.columns or "planner_state" not in log.legends:
+        return {"yield_s": 0.0, "yields": 0}
+    on = np.array(log.decoded("planner_state")) == "yield"
+    starts = int(np.count_nonzero(on[1:] & ~on[:-1]) + (1 if len(on) and on[0] else 0))
+    return {"yield_s": float(np.sum(dt[on])), "yields": starts}
 
 
 def standstill_metrics(

@@ -54,6 +54,7 @@ class Status(StrEnum):
     LOCALIZATION_FAULT = "localization_fault"  # a pose estimate not finite, or jumping
     ACTUATION_FAULT = "actuation_fault"  # the drive does not follow the commands
     CONTROLLER_FAULT = "controller_fault"  # the tracker kept failing
+    YIELD_TIMEOUT = "yield_timeout"  # yielded to movers longer than sim.progress.max_yield
 
 
 STRUCK_AT_REST = "struck at rest by a moving obstacle"
@@ -82,6 +83,10 @@ class _ProgressChecker:
 
     def reset(self, position: FloatArray, time: float) -> None:
         self.anchor = np.array(position[:2], dtype=float)
+        self.anchor_time = time
+
+    def hold(self, time: float) -> None:
+        """The robot waits for a reason (it yields): the window starts again now."""
         self.anchor_time = time
 
     def stuck(self, position: FloatArray, time: float) -> bool:
@@ -120,6 +125,7 @@ class Simulator:
         self._last_distance = 0.0
         self._snap: Snapshot | None = None
         self._snap_key: tuple[float, tuple[int, ...]] | None = None
+        self._yield_since: float | None = None
         self.faults = FaultInjector(
             scenario.spec.faults, scenario.robot, scenario.spec.sim.control_period
         )
@@ -144,6 +150,7 @@ class Simulator:
         self.end_reason = None
         self._snap = None
         self._snap_key = None
+        self._yield_since = None
         self._progress.reset(self.pose, 0.0)
         self._last_distance = self.distance_to_goal()
         obs = self._observe()
@@ -179,7 +186,7 @@ class Simulator:
             reward += 10.0
         self._last_distance = distance
         terminated = self.status in (Status.SUCCEEDED, Status.COLLIDED)
-        truncated = self.status in (Status.TIMEOUT, Status.STUCK)
+        truncated = self.status in (Status.TIMEOUT, Status.STUCK, Status.YIELD_TIMEOUT)
         return self._observe(), float(reward), terminated, truncated, self._info()
 
     # ------------------------------------------------------------------ physics
@@ -203,6 +210,26 @@ class Simulator:
             self.collision_reason = STRUCK_AT_REST if at_rest else "hit an obstacle"
         elif self.goal_reached():
             self.status = Status.SUCCEEDED
+
+    def set_yielding(self, yielding: bool) -> None:
+        """Whether the stack yields to a mover this control period (call before
+        :meth:`step`): the progress checker waits, up to ``sim.progress.max_yield`` [s]
+        without a break, then the episode ends ``yield_timeout``."""
+        if not yielding:
+            self._yield_since = None
+            return
+        if self._yield_since is None:
+            self._yield_since = self.time
+        self._progress.hold(self.time)
+        if (
+            self.status is Status.RUNNING
+            and self.time - self._yield_since > self.settings.progress.max_yield - 1e-9
+        ):
+            self.status = Status.YIELD_TIMEOUT
+            self.end_reason = (
+                f"yielded to moving obstacles for {self.time - self._yield_since:.1f} s "
+                f"(sim.progress.max_yield)"
+            )
 
     def end_episode(self, status: Status, reason: str) -> None:
         """End a running episode with ``status`` (a fault the stack detected and stopped on).

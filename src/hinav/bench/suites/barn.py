@@ -191,7 +191,7 @@ def barn_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any]:
         "barn_score": barn.challenge_score(ok, t, ot, barn.CLIP_CURRENT),
         "barn_score_4ot": barn.challenge_score(ok, t, ot, barn.CLIP_OLD),
         "barn_collision": 1.0 if result.status == "collided" else 0.0,
-        "barn_timeout": 1.0 if result.status in ("timeout", "stuck") else 0.0,
+        "barn_timeout": 1.0 if result.status in ("timeout", "stuck", "yield_timeout") else 0.0,
         "time_over_ot": t / ot,
     }
     if i in _dwa_worlds():
