@@ -192,3 +192,29 @@ def test_yielding_then_crossing_behind_a_person_on_a_line() -> None:
     assert r.metrics["yield_s"] > 0.0 and r.metrics["yields"] >= 1
     assert r.metrics["min_clearance_m"] > 0.3
     assert r.metrics["safety_evasions"] == 0
+
+
+def test_a_post_seen_from_a_passing_robot_is_not_a_mover() -> None:
+    from hinav.core.lidar import Lidar, LidarConfig
+    from hinav.core.world import CircleObstacle, World
+    from hinav.planning.tracking import MovingObstacleTracker, TrackingConfig
+
+    world = World(bounds=(-9.0, -5.0, 9.0, 5.0), circles=(CircleObstacle((0.0, 0.35), 0.15),))
+    lidar = Lidar(LidarConfig(range=5.0, beams=720, noise_std=0.01))
+
+    def scans_moving(config: TrackingConfig) -> int:
+        # a robot driving past a 0.3 m post at 2 m/s, 0.35 m beside it: the visible arc
+        # turns round the post and its centroid slides by centimetres per scan
+        rng = np.random.default_rng(0)
+        tracker = MovingObstacleTracker(config)
+        n = 0
+        for k in range(40):
+            t = 0.1 * k
+            pose = np.array([-4.0 + 2.0 * t, 0.0, 0.0])
+            scan = lidar.scan(world.snapshot(t), pose, rng, time=t)
+            tracker.update(scan.points(), t, pose[:2], 5.0)
+            n += bool(tracker.moving())
+        return n
+
+    assert scans_moving(TrackingConfig(travel_window=0.0)) > 5  # points displaced: "moving"
+    assert scans_moving(TrackingConfig()) == 0  # but never farther than its own size

@@ -10,12 +10,16 @@ seconds (smoothed exponentially while the track is younger). Two clusters mergin
 splitting (the centroid jumps by half the cluster distance as the point count changes by
 more than 60 %, or the centroid jumps faster than ``max_speed``) leave the velocity as
 it was, and the fit starts again from there. A track that has moved consistently faster
-than ``min_speed`` for ``min_age`` scans is *moving*; its points are swept along its
-velocity over ``horizon`` seconds, and placed along its trail of the last ``memory``
-seconds, and added to the obstacles the planner avoids: the local path passes behind the
-person rather than in front of them, and keeps off the stretch a person paces back and
-forth on (people in shared spaces come back; a constant-velocity guess alone misses
-every turn).
+than ``min_speed`` for ``min_age`` scans, its centroid farther than its own extent from
+where it was within ``travel_window`` (the visible arc of a post wanders only within the
+post), is *moving*.
+The planner predicts moving tracks (:mod:`hinav.planning.prediction`); those that walk
+along its path have their points swept along their velocity over ``horizon`` seconds
+and placed along their trail of the last ``memory`` seconds, and added to the obstacles
+the planner avoids: the local path passes behind the person rather than in front of
+them, and keeps off the stretch a person paces back and forth on (people in shared
+spaces come back; a constant-velocity guess alone misses every turn). Those that cross
+it are yielded to (:mod:`hinav.planning.yielding`).
 
 Large clusters (walls, racks) are never tracked: the visible part of a wall slides as the
 robot drives and would read as motion. For the same reason a cluster only counts as
@@ -85,6 +89,14 @@ class TrackingConfig(Config):
     memory: NonNegFloat = Field(
         6.0, description="Keep off where a moving track has been this recently [s]."
     )
+    travel_window: NonNegFloat = Field(
+        10.0,
+        le=30.0,
+        description="A track counts as moving only while its centroid is farther than its "
+        "own extent plus ``displacement`` from where it was within this long: the visible "
+        "part of a static object (a post seen from a passing robot) wanders only within "
+        "the object (0: no such check) [s].",
+    )
     trail: NonNegFloat = Field(
         15.0,
         le=120.0,
@@ -122,6 +134,7 @@ class Track:
     seen_at: float = 0.0
     fit_from: float = -np.inf  # [s] the velocity fit starts here (after a merge or split)
     ident: int = -1  # the same for the track's whole life (new tracks count up)
+    extent: float = 0.0  # [m] the largest bounding-box diagonal its cluster had
 
     @property
     def speed(self) -> float:
@@ -297,6 +310,8 @@ class MovingObstacleTracker:
                 used.add(j)
                 taken[j] = True
                 prev = self.tracks[j]
+                box = np.ptp(clusters[i], axis=0)
+                extent = max(prev.extent, float(np.hypot(box[0], box[1])))
                 measured = (centroids[i] - prev.centroid) / max(time - prev.seen_at, dt)
                 n_new, n_old = len(clusters[i]), len(prev.points)
                 shift = float(np.hypot(*(centroids[i] - prev.centroid - prev.velocity * dt)))
@@ -322,6 +337,12 @@ class MovingObstacleTracker:
                     if moving and old_scan is not None:
                         d_old = old_scan.distance(clusters[i])
                         moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
+                    if moving and cfg.travel_window > 0.0:
+                        since = [c for tt, c in trail if tt >= fit_from - 1e-9
+                                 and time - tt <= cfg.travel_window + 1e-9]  # fmt: skip
+                        away = np.asarray(since) - centroids[i]
+                        travel = float(np.max(np.hypot(away[:, 0], away[:, 1])))
+                        moving = travel > extent + cfg.displacement
                     moving_for = prev.moving_for + 1 if moving else 0
                 moved_at = prev.moved_at
                 if prev.age + 1 >= cfg.min_age and moving_for >= cfg.min_age - 1:
@@ -338,6 +359,7 @@ class MovingObstacleTracker:
                         seen_at=time,
                         fit_from=fit_from,
                         ident=prev.ident,
+                        extent=extent,
                     )
                 )
                 clusters[i] = np.zeros((0, 2))  # matched
@@ -352,6 +374,7 @@ class MovingObstacleTracker:
                         trail=[(time, centroid)],
                         seen_at=time,
                         ident=self.next_ident,
+                        extent=float(np.hypot(*np.ptp(c, axis=0))),
                     )
                 )
                 self.next_ident += 1
