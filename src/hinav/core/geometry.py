@@ -90,6 +90,27 @@ def segments_self_intersect(polygon: FloatArray) -> bool:
     return bool(np.any(hit & ~adjacent))
 
 
+def closest_point_on_segments(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """The point of each segment nearest to each point, broadcasting.
+
+    Args:
+        points: ``(..., 2)`` [m].
+        a: Segment starts, broadcastable against ``points`` ``(..., 2)`` [m].
+        b: Segment ends, same shape as ``a`` [m].
+
+    Returns:
+        The broadcast shape ``(..., 2)`` [m].
+    """
+    p = np.asarray(points, dtype=float)
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    ab = b - a
+    ap = p - a
+    denom = np.sum(ab * ab, axis=-1)
+    t = np.clip(np.sum(ap * ab, axis=-1) / np.maximum(denom, _EPS), 0.0, 1.0)
+    return np.asarray(a + t[..., None] * ab, dtype=float)
+
+
 def point_segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Euclidean distance [m] from points to segments, broadcasting.
 
@@ -102,13 +123,7 @@ def point_segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> 
         The broadcast shape without the last axis [m].
     """
     p = np.asarray(points, dtype=float)
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    ab = b - a
-    ap = p - a
-    denom = np.sum(ab * ab, axis=-1)
-    t = np.clip(np.sum(ap * ab, axis=-1) / np.maximum(denom, _EPS), 0.0, 1.0)
-    closest = a + t[..., None] * ab
+    closest = closest_point_on_segments(p, a, b)
     return np.asarray(np.linalg.norm(p - closest, axis=-1), dtype=float)
 
 

@@ -297,6 +297,33 @@ class Snapshot:
         """``(E,)`` index of the polygon each edge of :attr:`edges` belongs to."""
         return np.repeat(np.arange(len(self.polygons)), [len(p) for p in self.polygons])
 
+    def with_moving_discs(
+        self, centers: FloatArray, radii: FloatArray, velocities: FloatArray
+    ) -> Snapshot:
+        """This snapshot with more moving discs appended (people, say); the polygons and
+        their cached edges are shared.
+
+        Args:
+            centers: ``(K, 2)`` [m].
+            radii: ``(K,)`` [m].
+            velocities: ``(K, 2)`` [m/s].
+        """
+        if len(radii) == 0:
+            return self
+        snap = replace(
+            self,
+            circle_centers=np.concatenate((self.circle_centers, centers)),
+            circle_radii=np.concatenate((self.circle_radii, radii)),
+            moving_circle_mask=np.concatenate(
+                (self.moving_circle_mask, np.ones(len(radii), dtype=bool))
+            ),
+            circle_velocities=np.concatenate((self.circle_velocities, velocities)),
+        )
+        for name in _STATIC_CACHES:
+            if name in self.__dict__:
+                snap.__dict__[name] = self.__dict__[name]
+        return snap
+
 
 def _boxes(polygons: tuple[FloatArray, ...]) -> FloatArray:
     if not polygons:
