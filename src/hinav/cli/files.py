@@ -73,6 +73,7 @@ def validate(
             console.print(
                 f"{file}: scenario '{scn.name}', robot {scn.robot.model.name}, "
                 f"{len(w.circles)} circles, {len(w.polygons)} polygons, {len(w.moving)} moving"
+                f"{f', {len(people)} people' if (people := scn.spec.world.people) else ''}"
                 f"{', map ' + str(w.grid.shape) if w.grid is not None else ''}: OK"
             )
     except InputError as exc:

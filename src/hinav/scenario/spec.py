@@ -1,11 +1,11 @@
 """Scenario files: the YAML schema, strict validation, and building the runtime objects.
 
 A scenario names a robot, a start and a goal, a world (bounds, an optional map_server map,
-static and moving obstacles), the sensor, simulation settings, the planner and
-controller with their parameters, the stack's safety layer (``safety:``,
-:class:`~hinav.nav.safety.SafetyConfig`, on by default) and the faults injected into the
-episode (``faults:``, :class:`~hinav.sim.faults.FaultsConfig`, none by default). Every
-key is validated: an unknown key, a wrong type or an impossible value is an
+static and moving obstacles, people walking with the social force model), the sensor,
+simulation settings, the planner and controller with their parameters, the stack's safety
+layer (``safety:``, :class:`~hinav.nav.safety.SafetyConfig`, on by default) and the faults
+injected into the episode (``faults:``, :class:`~hinav.sim.faults.FaultsConfig`, none by
+default). Every key is validated: an unknown key, a wrong type or an impossible value is an
 :class:`~hinav.errors.InputError` naming the file and the key's path
 (``world.obstacles[2].circle.radius``). The start and goal are checked against the
 world: a start whose footprint collides, or a goal inside an obstacle, is refused.
@@ -382,6 +382,7 @@ def build_scenario(spec: ScenarioSpec, *, source: FsPath | None = None) -> Scena
             source=src,
             field="start",
         )
+    _check_people(spec, robot, start, src)
     goal_pose = np.array([goal[0], goal[1], goal[2] if len(goal) > 2 else 0.0])
     static = world.static_snapshot()
     if footprint_collides(Footprint.circle(1e-3), goal_pose, static):
@@ -413,6 +414,23 @@ def build_scenario(spec: ScenarioSpec, *, source: FsPath | None = None) -> Scena
     )
 
 
+def _check_people(spec: ScenarioSpec, robot: Robot, start: FloatArray, src: str) -> None:
+    """Refuse a person who starts on the robot (an unavoidable collision at time 0)."""
+    for i, person in enumerate(spec.world.people):
+        at = np.asarray(person.start if person.start is not None else person.goals[0])
+        disc = World(
+            bounds=(-np.inf, -np.inf, np.inf, np.inf),
+            circles=(CircleObstacle(center=(float(at[0]), float(at[1])), radius=person.radius),),
+        )
+        if footprint_collides(robot.footprint, start, disc.static_snapshot()):
+            field = "start" if person.start is not None else "goals"
+            raise InputError(
+                "the person starts on the robot's footprint at its start",
+                source=src,
+                field=f"world.people[{i}].{field}",
+            )
+
+
 def _default_bounds(
     spec: ScenarioSpec,
     grid: OccupancyGrid | None,
@@ -426,6 +444,10 @@ def _default_bounds(
     pts += [np.asarray(c.center) for c in circles]
     pts += [p.points for p in polygons]
     pts += [m.waypoints for m in moving]
+    for person in spec.world.people:
+        pts.append(np.asarray(person.goals, dtype=float))
+        if person.start is not None:
+            pts.append(np.asarray(person.start, dtype=float))
     if spec.global_path.points is not None:
         pts.append(np.asarray(spec.global_path.points))
     allp = np.vstack([np.atleast_2d(p) for p in pts])

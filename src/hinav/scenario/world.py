@@ -1,5 +1,11 @@
 """The robot and world sections of a scenario (``robot:``, ``world:``) and the bounds and
-coordinate types every section uses."""
+coordinate types every section uses.
+
+``world.people`` (:class:`PersonSpec`) are pedestrians that walk to their goals with the
+social force model, ``world.crowd`` (:class:`CrowdConfig`) its parameters; the model is
+:mod:`hinav.sim.crowd`. Its forces are written per unit mass, so every strength is an
+acceleration [m/s^2]; a range is the length [m] over which a repulsion falls by a factor e.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +22,7 @@ from pydantic import (
 )
 
 from hinav._types import FloatArray
-from hinav.config import Bool, Config, NonNegFloat, PosFloat, Str
+from hinav.config import Bool, Config, NonNegFloat, PosFloat, Str, UnitFloat
 from hinav.core.geometry import segments_self_intersect, signed_area
 from hinav.core.models import Bicycle, Footprint, Robot, RobotLimits, Unicycle
 
@@ -185,6 +191,114 @@ class MovingSpec(Config):
         return self
 
 
+MAX_WALKING_SPEED = 5.0
+"""[m/s] Largest desired walking speed of a person (a sprint; people walk at about 1.3)."""
+
+Strength = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0, le=1000.0)]
+"""[m/s^2] A repulsion's strength (forces per unit mass)."""
+Range = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0, le=100.0)]
+"""[m] A repulsion's range."""
+SpeedFactor = Annotated[float, Strict(), AllowInfNan(False), Field(ge=1.0, le=3.0)]
+"""[-] A person's speed cap over its desired speed."""
+
+
+class PersonSpec(Config):
+    """One person of ``world.people``: walks from ``start`` to ``goals[0]``, ``goals[1]``...
+
+    Without ``start`` the person starts at the first goal and walks to the second.
+    """
+
+    goals: list[Point] = Field(
+        min_length=1, description="Goals [[x, y], ...] [m], walked to in turn."
+    )
+    speed: PosFloat = Field(
+        1.2, le=MAX_WALKING_SPEED, description="Desired walking speed v0 [m/s] (at most 5)."
+    )
+    start: Point | None = Field(
+        None, description="Start position [x, y] [m]; default the first goal."
+    )
+    start_time: NonNegFloat = Field(
+        0.0, description="When the person starts to walk [s]; stands still before."
+    )
+    radius: PosFloat = Field(0.25, le=1.0, description="Body radius [m] (collisions).")
+    reactive: Bool = Field(
+        True,
+        description="Whether the person sees the robot and keeps away from it "
+        "(false: oblivious, the worst case).",
+    )
+    mode: Literal["once", "loop", "pingpong"] = Field(
+        "pingpong",
+        description="After the last goal: once (stay there), loop (on to the first goal) "
+        "or pingpong (back through the goals in reverse).",
+    )
+    body: Literal["disc", "legs"] = Field(
+        "disc",
+        description="What the lidar sees: the body disc, or two legs (small discs that "
+        "swing with the gait); collisions always use the body disc.",
+    )
+    name: Str = Field("", description="Label for plots and logs (default person<i>).")
+
+
+class CrowdConfig(Config):
+    """``world.crowd``: the social force model's parameters, shared by all people.
+
+    The repulsion between a person ``i`` and another body ``j`` at centre distance ``d``
+    is ``A exp((r_i + r_j - d) / B)`` along the line from ``j`` to ``i``, weighted by the
+    anisotropy ``lambda + (1 - lambda) (1 + cos(phi)) / 2`` (``phi`` the angle between
+    the person's walking direction and the direction to ``j``). The defaults are of the
+    order of the values fitted to observed pedestrians in the literature (Helbing and
+    Molnar 1995; Helbing, Farkas and Vicsek 2000; Johansson, Helbing and Shukla 2007).
+    """
+
+    relaxation_time: PosFloat = Field(
+        0.5, le=10.0, description="tau: time to reach the desired velocity [s]."
+    )
+    person_strength: Strength = Field(
+        2.0, description="A: repulsion between people at contact [m/s^2]."
+    )
+    person_range: Range = Field(0.3, description="B: range of the repulsion between people [m].")
+    anisotropy: UnitFloat = Field(
+        0.35,
+        description="lambda: weight of what is behind a person against what is ahead "
+        "(0: ignored, 1: isotropic) [-].",
+    )
+    wall_strength: Strength = Field(
+        10.0, description="Repulsion from static obstacles at contact [m/s^2]."
+    )
+    wall_range: Range = Field(0.2, description="Range of the repulsion from static obstacles [m].")
+    robot_strength: Strength = Field(
+        5.0, description="Repulsion from the robot at contact (reactive people) [m/s^2]."
+    )
+    robot_range: Range = Field(0.5, description="Range of the repulsion from the robot [m].")
+    goal_radius: PosFloat = Field(
+        0.3, le=10.0, description="A goal is reached within this distance [m]."
+    )
+    max_speed_factor: SpeedFactor = Field(
+        1.3, description="A person's speed is capped at this times its desired speed [-]."
+    )
+    speed_noise: UnitFloat = Field(
+        0.0,
+        description="Relative standard deviation of each person's desired speed, drawn "
+        "once per episode from the episode's seed [-] (0: the speeds as given).",
+    )
+    leg_radius: PosFloat = Field(0.06, le=0.5, description="Radius of a leg [m] (body: legs).")
+    leg_offset: PosFloat = Field(
+        0.15, le=1.0, description="Distance of each leg from the walking line [m]."
+    )
+    stride: NonNegFloat = Field(
+        0.15, le=1.0, description="How far a leg swings ahead and behind at full speed [m]."
+    )
+    step_length: PosFloat = Field(
+        0.7, le=5.0, description="Distance walked per step, one leg swing [m]."
+    )
+
+    @model_validator(mode="after")
+    def _legs_inside(self) -> CrowdConfig:
+        if self.leg_radius >= self.leg_offset:
+            raise ValueError("leg_radius must be smaller than leg_offset (the legs overlap)")
+        return self
+
+
 class ObstacleSpec(Config):
     """One list entry of ``world.obstacles``: exactly one of the keys."""
 
@@ -224,6 +338,13 @@ class WorldSpec(Config):
         False, description="Whether unknown map cells are obstacles in the simulated world."
     )
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    people: list[PersonSpec] = Field(
+        default_factory=list,
+        description="Pedestrians walking with the social force model (none by default).",
+    )
+    crowd: CrowdConfig = Field(
+        default_factory=CrowdConfig, description="The social force model's parameters."
+    )
 
     @model_validator(mode="after")
     def _bounds_ordered(self) -> WorldSpec:
@@ -238,13 +359,16 @@ __all__ = [
     "MAX_ACCEL",
     "MAX_COORDINATE",
     "MAX_SPEED",
+    "MAX_WALKING_SPEED",
     "BoxSpec",
     "CircleSpec",
     "Coord",
+    "CrowdConfig",
     "Length",
     "MovingShapeSpec",
     "MovingSpec",
     "ObstacleSpec",
+    "PersonSpec",
     "Point",
     "PolygonSpec",
     "PosePoint",
