@@ -18,6 +18,11 @@ FaultInjector` at the places they would enter on a robot: the observation (scan 
 estimate), the drive (delay, saturation), the motion (slip) and the world (an obstacle
 appearing in front of the robot). The stack may detect a fault and stop; the episode loop
 then ends the episode with :meth:`Simulator.end_episode` and one of the fault statuses.
+
+People (the scenario's ``world.people``) are a :class:`~hinav.sim.crowd.Crowd` stepped
+every physics step with the robot's pose, after the robot moved; they are moving discs of
+the snapshot, their bodies for the collision checks and what the lidar sees of them
+(bodies or legs) for the scans.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from hinav.core.observation import Observation
 from hinav.core.world import Snapshot
 from hinav.errors import NumericalError
 from hinav.scenario.spec import Scenario
+from hinav.sim.crowd import Crowd
 from hinav.sim.faults import FaultInjector
 
 
@@ -120,6 +126,15 @@ class Simulator:
         self._last_distance = 0.0
         self._snap: Snapshot | None = None
         self._snap_key: tuple[float, tuple[int, ...]] | None = None
+        self._seen: Snapshot | None = None
+        self._seen_key: tuple[float, tuple[int, ...]] | None = None
+        people = scenario.spec.world.people
+        self.crowd: Crowd | None = (
+            Crowd(people, scenario.spec.world.crowd, self.world.static_snapshot())
+            if people
+            else None
+        )
+        self._robot_radius = self.robot.footprint.circumscribed_radius
         self.faults = FaultInjector(
             scenario.spec.faults, scenario.robot, scenario.spec.sim.control_period
         )
@@ -144,6 +159,10 @@ class Simulator:
         self.end_reason = None
         self._snap = None
         self._snap_key = None
+        self._seen = None
+        self._seen_key = None
+        if self.crowd is not None:
+            self.crowd.reset(seed)
         self._progress.reset(self.pose, 0.0)
         self._last_distance = self.distance_to_goal()
         obs = self._observe()
@@ -191,6 +210,8 @@ class Simulator:
         before = self.pose
         self.pose = self.robot.model.step(self.pose, motion, dt)
         self.pose[2] = wrap_angle_scalar(float(self.pose[2]))
+        if self.crowd is not None:
+            self.crowd.step(self.time, dt, self.pose, self._robot_radius)
         self.time = round(self.time + dt, 9)
         snap = self._snapshot()
         if out_of_bounds(self.robot.footprint, self.pose, self.world.bounds):
@@ -232,13 +253,29 @@ class Simulator:
         return float(clearance(self.robot.footprint, self.pose, self._snapshot()))
 
     def _snapshot(self) -> Snapshot:
-        """The world at the current time (built once per instant), injected obstacles too."""
+        """The world at the current time (built once per instant), injected obstacles and
+        the people's bodies too: what collides."""
         world = self.faults.world(self.world, self.time)
         key = (self.time, self.faults.world_version)
         if self._snap is None or self._snap_key != key:
-            self._snap = world.snapshot(self.time)
+            snap = world.snapshot(self.time)
+            if self.crowd is not None:
+                snap = snap.with_moving_discs(*self.crowd.bodies())
+            self._snap = snap
             self._snap_key = key
         return self._snap
+
+    def _seen_snapshot(self) -> Snapshot:
+        """The world the lidar sees now: :meth:`_snapshot`, with legs for people who have
+        them (built once per instant)."""
+        if self.crowd is None or not np.any(self.crowd.legs):
+            return self._snapshot()
+        key = (self.time, self.faults.world_version)
+        if self._seen is None or self._seen_key != key:
+            world = self.faults.world(self.world, self.time)
+            self._seen = world.snapshot(self.time).with_moving_discs(*self.crowd.seen())
+            self._seen_key = key
+        return self._seen
 
     # ------------------------------------------------------------------ sensing
     def _observe(self) -> Observation:
@@ -249,7 +286,7 @@ class Simulator:
         return self.faults.observe(obs)
 
     def scan(self) -> Scan:
-        return self.lidar.scan(self._snapshot(), self.pose, self._rng, time=self.time)
+        return self.lidar.scan(self._seen_snapshot(), self.pose, self._rng, time=self.time)
 
     def _info(self) -> dict[str, Any]:
         return {
