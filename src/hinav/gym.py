@@ -159,7 +159,13 @@ class HinavEnv(gymnasium.Env[ObsDict, FloatArray]):
 
         if self._renderer is None:
             self._renderer = Renderer(self.scenario, size=(6.0, 4.0), dpi=60)
-        state = FrameState(t=self._obs.time, pose=self._obs.pose, scan=self._obs.scan)
+        crowd = self.sim.crowd
+        state = FrameState(
+            t=self._obs.time,
+            pose=self._obs.pose,
+            scan=self._obs.scan,
+            people=crowd.positions.copy() if crowd is not None else None,
+        )
         return self._renderer.draw(state)
 
     def close(self) -> None:

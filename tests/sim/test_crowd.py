@@ -3,6 +3,7 @@ determinism, the YAML schema, legs in the lidar, and the people in the snapshot.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -404,3 +405,47 @@ def test_no_people_leaves_the_simulator_as_it_was() -> None:
     assert sim.crowd is None
     sim.reset(seed=0)
     assert sim._seen_snapshot() is sim._snapshot()
+
+
+# ------------------------------------------------------------------ log and pictures
+
+
+@pytest.mark.loop
+def test_people_are_logged_and_drawn(tmp_path: Path) -> None:
+    from hinav.sim.crowd import logged_positions
+    from hinav.sim.episode import run_episode
+    from hinav.viz.animate import Renderer, frame_states
+    from hinav.viz.plots import plot_trajectory
+
+    spec = busy(0.0).replace(sim={"max_time": 3.0})
+    scn = build_scenario(spec)
+    result = run_episode(scn, seed=0)
+    cols = result.log.columns
+    people = logged_positions(cols)
+    assert people is not None and people.shape == (len(result.log), 3, 2)
+    np.testing.assert_array_equal(people[0], [[0.0, -3.0], [-3.0, 0.5], [3.0, -2.0]])
+    assert np.all(np.isfinite(cols["person1_vx"]))
+    assert result.log.meta["people"] == ["person0", "person1", "person2"]
+    # the same positions as a simulator driven with the logged commands
+    sim = Simulator(scn)
+    sim.reset(seed=0)
+    assert sim.crowd is not None
+    for i in range(len(result.log) - 1):
+        np.testing.assert_array_equal(sim.crowd.positions, people[i])
+        sim.step(np.array([cols["cmd_v"][i], cols["cmd_omega"][i]]))
+
+    states = frame_states(cols, [], None, [], [0, len(result.log) - 1])
+    assert states[-1].people is not None
+    np.testing.assert_array_equal(states[-1].people, people[-1])
+    renderer = Renderer(scn, size=(4.0, 4.0), dpi=40)
+    try:
+        with_people = renderer.draw(states[-1])
+        without = renderer.draw(dataclasses.replace(states[-1], people=None))
+    finally:
+        renderer.close()
+    assert not np.array_equal(with_people, without)  # the people are drawn
+    out = plot_trajectory(
+        tmp_path / "trajectory.png", scn.world, result.global_path, cols,
+        start=scn.start, goal=scn.goal,
+    )  # fmt: skip
+    assert out.stat().st_size > 0

@@ -206,3 +206,32 @@ def test_export_recasts_or_refuses_when_the_scenario_changed(tmp_path: Path) -> 
     assert not (tmp_path / "b.mcap").exists()
     res = runner.invoke(app, ["export", str(tmp_path), "--bag", str(tmp_path / "c.mcap")])
     assert res.exit_code == 2 and "no log.npz" in res.output.replace("\n", "")
+
+
+def test_people_are_markers_where_the_log_has_them(tmp_path: Path) -> None:
+    scn_path = write_room(tmp_path)
+    scn_path.write_text(
+        SCENARIO.replace("sim: {max_time: 40.0}", "sim: {max_time: 3.0}").replace(
+            "sensor:", "  people:\n    - {goals: [[4.0, 1.6], [1.0, 1.6]], speed: 0.8}\nsensor:"
+        )
+    )
+    res = CliRunner().invoke(
+        app,
+        ["run", str(scn_path), "--out", str(tmp_path / "out"), "--bag",
+         str(tmp_path / "run.mcap"), "--no-plot", "--quiet"],
+    )  # fmt: skip
+    assert res.exit_code in (0, 1), res.output  # a 3 s episode does not reach the goal
+    log = EpisodeLog.load(tmp_path / "out" / "log.npz")
+    msgs, types, _ = read_bag(tmp_path / "run.mcap")
+    assert types["/people"] == "visualization_msgs/msg/MarkerArray"
+    assert len(msgs["/people"]) == len(log)
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    k = len(log) - 1
+    arr = _de(ts, msgs["/people"][k][1], "visualization_msgs/msg/MarkerArray")
+    (marker,) = arr.markers
+    assert marker.ns == "person0"
+    assert marker.pose.position.x == pytest.approx(log["person0_x"][k])
+    assert marker.pose.position.y == pytest.approx(log["person0_y"][k])
+    assert marker.scale.x == pytest.approx(0.5)  # the default radius, 0.25 m
+    walked = math.hypot(log["person0_x"][k] - 4.0, log["person0_y"][k] - 1.6)
+    assert walked > 0.5

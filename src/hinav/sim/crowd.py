@@ -43,7 +43,7 @@ the speed over ``v0``) with the phase of the distance walked, one swing per
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -425,6 +425,31 @@ class Crowd:
         )
         return centers, radii, velocities
 
+    # ------------------------------------------------------------------ the log
+    def log_row(self) -> dict[str, float]:
+        """The people's positions [m] and velocities [m/s] as log columns
+        (``person<i>_x``, ``person<i>_y``, ``person<i>_vx``, ``person<i>_vy``)."""
+        out: dict[str, float] = {}
+        for i, ((x, y), (vx, vy)) in enumerate(
+            zip(self.positions.tolist(), self.velocities.tolist(), strict=True)
+        ):
+            out[f"person{i}_x"], out[f"person{i}_y"] = x, y
+            out[f"person{i}_vx"], out[f"person{i}_vy"] = vx, vy
+        return out
+
+
+def logged_positions(columns: Mapping[str, FloatArray]) -> FloatArray | None:
+    """The people's positions ``(T, N, 2)`` [m] from a log's columns (:meth:`Crowd.log_row`),
+    or ``None`` when the log has no people."""
+    n = 0
+    while f"person{n}_x" in columns:
+        n += 1
+    if n == 0:
+        return None
+    xs = np.stack([np.asarray(columns[f"person{i}_x"], dtype=float) for i in range(n)], axis=1)
+    ys = np.stack([np.asarray(columns[f"person{i}_y"], dtype=float) for i in range(n)], axis=1)
+    return np.stack([xs, ys], axis=-1)
+
 
 __all__ = [
     "CROWD_STREAM",
@@ -434,5 +459,6 @@ __all__ = [
     "anisotropy",
     "disc_repulsion",
     "driving_force",
+    "logged_positions",
     "wall_repulsion",
 ]

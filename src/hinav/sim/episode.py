@@ -2,7 +2,8 @@
 
 The log's pose, velocity, tracking errors and clearance are the robot's true ones (the
 simulator's); with faults configured the pose the stack was given is logged too
-(``est_x``, ``est_y``, ``est_yaw``) with the faults of each cycle (``fault_*``). When the
+(``est_x``, ``est_y``, ``est_yaw``) with the faults of each cycle (``fault_*``); with people
+in the world their positions and velocities are logged too (``person<i>_x``, ...). When the
 stack's safety layer reports a fault, its stop commands are applied until the robot is at
 rest and the episode ends with the fault's status (``sensor_fault``, ...).
 """
@@ -125,6 +126,8 @@ def run_episode(
             sim.clearance(),
         )  # fmt: skip
         row.update(faults.cycle_info())
+        if sim.crowd is not None:
+            row.update(sim.crowd.log_row())
         row.update(cycle.info)
         recorder.add(row, {"control_ms": control_ms, **cycle.timing})
         if traces is not None:
@@ -160,6 +163,8 @@ def run_episode(
     }
     if sim.end_reason:
         meta["end_reason"] = sim.end_reason
+    if sim.crowd is not None:
+        meta["people"] = list(sim.crowd.names)
     if faults.active:
         meta["faults"] = scenario.spec.faults.model_dump(mode="json")
     log = recorder.build(meta)

@@ -1,9 +1,10 @@
 """Episode animations: ``episode.mp4`` (imageio + imageio-ffmpeg) or ``episode.gif``.
 
-Each frame shows the world with the moving obstacles (people) where they are at that
-instant, the robot's footprint and heading, the lidar returns, the global path, the local
-path in use, the sub-goal candidates of the last replan and the chosen one, the MPC's
-predicted poses, and the time, the mode and the prediction horizon (Np) as text.
+Each frame shows the world with the moving obstacles and the people (``world.people``,
+from the log's ``person<i>_x``, ``person<i>_y``) where they are at that instant, the
+robot's footprint and heading, the lidar returns, the global path, the local path in use,
+the sub-goal candidates of the last replan and the chosen one, the MPC's predicted poses,
+and the time, the mode and the prediction horizon (Np) as text.
 
 Frames are rendered every k-th control cycle so that the video shows ``fps`` frames per
 second of simulation time and plays in real time. The figure is built once and only the
@@ -31,6 +32,7 @@ from hinav._types import FloatArray
 from hinav.core.lidar import Scan
 from hinav.core.path import Path
 from hinav.scenario.spec import Scenario
+from hinav.sim.crowd import logged_positions
 
 _PX = 16  # frame sizes are multiples of this [px] (H.264 macro blocks)
 
@@ -50,6 +52,7 @@ class FrameState:
         prediction: ``(N, 3)`` MPC predicted poses, or ``None``.
         mode: Planner mode (``nominal`` / ``avoidance``), or ``""``.
         horizon: The MPC's prediction horizon Np [-], or ``None``.
+        people: ``(N, 2)`` the people's centres [m] (``world.people``), or ``None``.
     """
 
     t: float
@@ -62,6 +65,7 @@ class FrameState:
     prediction: FloatArray | None = None
     mode: str = ""
     horizon: int | None = None
+    people: FloatArray | None = None
 
 
 def _empty() -> FloatArray:
@@ -134,6 +138,12 @@ class Renderer:
                 patch = Polygon(np.asarray(m.polygon), closed=True, color="tab:orange", zorder=3)
             ax.add_patch(patch)
             self.movers.append((m, patch))
+        self.people: list[Circle] = []
+        for person in scenario.spec.world.people:
+            disc = Circle((0.0, 0.0), person.radius, color="tab:pink", alpha=0.9, zorder=3)
+            disc.set_visible(False)
+            ax.add_patch(disc)
+            self.people.append(disc)
         if global_path is not None:
             gp = global_path.points
             ax.plot(
@@ -206,6 +216,12 @@ class Renderer:
                 patch.center = (float(pos[0]), float(pos[1]))
             else:
                 patch.set_xy(np.asarray(m.polygon) + pos)
+        for k, disc in enumerate(self.people):
+            shown = state.people is not None and k < len(state.people)
+            disc.set_visible(shown)
+            if shown:
+                assert state.people is not None
+                disc.center = (float(state.people[k, 0]), float(state.people[k, 1]))
         self.scan.set_offsets(state.scan.points() if state.scan is not None else _empty())
         trail = state.trail if state.trail is not None else _empty()
         self.trail.set_data(trail[:, 0], trail[:, 1])
@@ -251,6 +267,7 @@ def frame_states(
     t = np.asarray(columns["t"], dtype=float)
     xy = np.stack([columns["x"], columns["y"]], axis=-1)
     poses = np.stack([columns["x"], columns["y"], columns["yaw"]], axis=-1)
+    people = logged_positions(columns)
     wanted = set(rows)
     out: list[FrameState] = []
     candidates: FloatArray | None = None
@@ -282,6 +299,7 @@ def frame_states(
                 prediction=np.asarray(pred, dtype=float).reshape(-1, 3) if pred else None,
                 mode=mode,
                 horizon=int(np_value) if isinstance(np_value, int | float) else None,
+                people=people[i] if people is not None else None,
             )
         )
     return out

@@ -24,6 +24,7 @@ topic                   type                                when
 ``/map``                ``nav_msgs/msg/OccupancyGrid``      once, if the world has a map
 ``/obstacles``          ``visualization_msgs/MarkerArray``  once: static obstacles, footprint
 ``/moving_obstacles``   ``visualization_msgs/MarkerArray``  every cycle (if any obstacle moves)
+``/people``             ``visualization_msgs/MarkerArray``  every cycle (if the log has people)
 ======================  ==================================  ===================================
 
 Message times are the episode's simulation times (the bag starts at 0 s). Topics written
@@ -34,7 +35,9 @@ logged commands, which reproduces the episode's scans bit for bit (noise include
 simulator is deterministic for a scenario and seed); it checks every replayed pose and
 the footprint's clearance against the log, and when they differ (the scenario file
 changed since the run) it re-casts noise-free scans from the logged poses instead, and
-says so.
+says so. The people (``world.people``) are drawn where the log has them (``person<i>_x``,
+``person<i>_y``); a re-cast scan does not see them (they are not part of the world file's
+geometry but of the simulation), a replayed one does.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ from hinav._types import FloatArray
 from hinav.core.lidar import Lidar, Scan
 from hinav.core.path import Path
 from hinav.scenario.spec import Scenario
+from hinav.sim.crowd import logged_positions
 
 MAP_FRAME = "map"
 ODOM_FRAME = "odom"
@@ -389,6 +393,26 @@ def _moving_markers(m: _Msgs, scenario: Scenario, t: float) -> list[Any]:
     return out
 
 
+def _people_markers(m: _Msgs, scenario: Scenario, t: float, positions: FloatArray) -> list[Any]:
+    """One cylinder per person at ``positions`` ``(N, 2)`` [m] (a person is 1.7 m tall)."""
+    pink = (0.9, 0.4, 0.7, 1.0)
+    out: list[Any] = []
+    for i, (person, pos) in enumerate(zip(scenario.spec.world.people, positions, strict=False)):
+        d = 2.0 * person.radius
+        out.append(
+            m.marker(
+                t,
+                person.name or f"person{i}",
+                i,
+                CYLINDER,
+                pose=(float(pos[0]), float(pos[1]), 0.0),
+                scale=(d, d, 1.7),
+                color=pink,
+            )
+        )
+    return out
+
+
 # ============================================================================ writing
 
 
@@ -456,6 +480,7 @@ def write_bag(
     poses = np.stack([columns["x"], columns["y"], columns["yaw"]], axis=-1)
     vel = np.stack([columns["v"], columns["omega"]], axis=-1)
     cmd = np.stack([columns["cmd_v"], columns["cmd_omega"]], axis=-1)
+    people = logged_positions(columns)
     period = float(scenario.spec.sim.control_period)
     m = _Msgs(get_typestore(Stores.ROS2_JAZZY))
     counts: dict[str, int] = {}
@@ -508,6 +533,8 @@ def write_bag(
         put("/cmd_vel", ti, m.twist(cmd[i]))
         if scenario.world.moving:
             put("/moving_obstacles", ti, m.marker_array(_moving_markers(m, scenario, ti)))
+        if people is not None:
+            put("/people", ti, m.marker_array(_people_markers(m, scenario, ti, people[i])))
     n_local = 0
     for tl, pts in local_paths:
         put("/local_plan", float(tl), m.path(float(tl), pts))

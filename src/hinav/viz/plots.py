@@ -1,4 +1,5 @@
-"""Figures: the world, the global path, the driven path, local paths and sub-goals.
+"""Figures: the world, the global path, the driven path, local paths and sub-goals (and
+the people's paths, from the log's ``person<i>_x``, ``person<i>_y``).
 
 Matplotlib is imported here only; nothing below ``hinav.viz`` draws.
 """
@@ -18,6 +19,7 @@ from matplotlib.patches import Circle, Polygon
 
 from hinav.core.path import Path
 from hinav.core.world import World
+from hinav.sim.crowd import logged_positions
 
 
 def draw_world(ax: Axes, world: World, *, t_max: float = 0.0, show_tracks: bool = True) -> None:
@@ -117,6 +119,14 @@ def plot_trajectory(
                 zorder=6,
                 label="avoidance mode",
             )
+    people = logged_positions(log_columns)
+    if people is not None and len(people):
+        for k in range(people.shape[1]):
+            ax.plot(
+                people[:, k, 0], people[:, k, 1], ":", color="tab:pink", lw=1.2, zorder=5,
+                label="people" if k == 0 else None,
+            )  # fmt: skip
+        ax.plot(people[-1, :, 0], people[-1, :, 1], "o", color="tab:pink", ms=5, zorder=6)
     ax.plot(start[0], start[1], "o", color="black", ms=6, zorder=8, label="start")
     ax.plot(goal[0], goal[1], "X", color="black", ms=8, zorder=8, label="goal")
     ax.set_aspect("equal")
