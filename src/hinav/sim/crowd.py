@@ -86,6 +86,46 @@ def driving_force(
     return np.asarray((desired_velocities - velocities) / relaxation_time)
 
 
+def pair_repulsion(
+    positions: FloatArray,
+    radii: FloatArray,
+    directions: FloatArray,
+    others: FloatArray,
+    other_radii: FloatArray,
+    strength: FloatArray | float,
+    range_: FloatArray | float,
+    weight_behind: float,
+    exclude_self: bool = False,
+) -> FloatArray:
+    """Anisotropic exponential repulsion ``(N, M, 2)`` [m/s^2] of each disc of ``others``
+    on each person: ``A exp((r_i + r_j - d_ij) / B) n_ij w(phi_ij)``.
+
+    Args:
+        positions: ``(N, 2)`` people's centres [m].
+        radii: ``(N,)`` their radii [m].
+        directions: ``(N, 2)`` unit walking directions ``e_i`` (zero: no preference) [-].
+        others: ``(M, 2)`` centres of the repelling discs [m].
+        other_radii: ``(M,)`` their radii [m].
+        strength: ``A`` [m/s^2], one or ``(M,)``, one per disc.
+        range_: ``B`` [m], one or ``(M,)``.
+        weight_behind: ``lambda`` [-].
+        exclude_self: The first ``N`` of ``others`` are the people themselves: no force of
+            a person on itself.
+    """
+    dx = positions[:, 0, None] - others[None, :, 0]  # (N, M), from j to i
+    dy = positions[:, 1, None] - others[None, :, 1]
+    dist = np.hypot(dx, dy)
+    if exclude_self:
+        n = len(positions)
+        dist[np.arange(n), np.arange(n)] = np.inf
+    inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=dist > _TINY)
+    nx, ny = dx * inv, dy * inv
+    cos_phi = -(nx * directions[:, 0, None] + ny * directions[:, 1, None])
+    magnitude = strength * np.exp((radii[:, None] + other_radii[None, :] - dist) / range_)
+    magnitude *= anisotropy(cos_phi, weight_behind)
+    return np.stack([magnitude * nx, magnitude * ny], axis=-1)
+
+
 def disc_repulsion(
     positions: FloatArray,
     radii: FloatArray,
@@ -97,31 +137,13 @@ def disc_repulsion(
     weight_behind: float,
     exclude_self: bool = False,
 ) -> FloatArray:
-    """Anisotropic exponential repulsion ``(N, 2)`` [m/s^2] of discs ``others`` on people.
-
-    ``sum_j A exp((r_i + r_j - d_ij) / B) n_ij w(phi_ij)``.
-
-    Args:
-        positions: ``(N, 2)`` people's centres [m].
-        radii: ``(N,)`` their radii [m].
-        directions: ``(N, 2)`` unit walking directions ``e_i`` (zero: no preference) [-].
-        others: ``(M, 2)`` centres of the repelling discs [m].
-        other_radii: ``(M,)`` their radii [m].
-        strength: ``A`` [m/s^2].
-        range_: ``B`` [m].
-        weight_behind: ``lambda`` [-].
-        exclude_self: ``others`` are the people themselves (``M == N``): skip ``i == j``.
-    """
-    diff = positions[:, None, :] - others[None, :, :]  # (N, M, 2), from j to i
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    if exclude_self:
-        np.fill_diagonal(dist, np.inf)
-    safe = np.where(dist > _TINY, dist, 1.0)
-    normal = np.where((dist > _TINY)[..., None], diff / safe[..., None], 0.0)
-    cos_phi = -np.einsum("nmk,nk->nm", normal, directions)
-    magnitude = strength * np.exp((radii[:, None] + other_radii[None, :] - dist) / range_)
-    weight = anisotropy(cos_phi, weight_behind)
-    return np.asarray(np.einsum("nm,nmk->nk", magnitude * weight, normal))
+    """The sum ``(N, 2)`` [m/s^2] over ``others`` of :func:`pair_repulsion` (same
+    arguments): ``sum_j A exp((r_i + r_j - d_ij) / B) n_ij w(phi_ij)``."""
+    pairs = pair_repulsion(
+        positions, radii, directions, others, other_radii, strength, range_, weight_behind,
+        exclude_self,
+    )  # fmt: skip
+    return np.asarray(pairs.sum(axis=1))
 
 
 class Walls:
@@ -194,10 +216,9 @@ class Walls:
 
 
 def _unit(vectors: FloatArray, norms: FloatArray) -> FloatArray:
-    """``vectors / norms`` ``(..., 2)``, zero where the norm is (nearly) zero or not finite."""
-    ok = (norms > _TINY) & np.isfinite(norms)
-    safe = np.where(ok, norms, 1.0)
-    return np.asarray(np.where(ok[..., None], vectors / safe[..., None], 0.0))
+    """``vectors / norms`` ``(..., 2)``, zero where the norm is (nearly) zero."""
+    inv = np.divide(1.0, norms, out=np.zeros(np.shape(norms)), where=norms > _TINY)
+    return np.asarray(vectors * inv[..., None])
 
 
 def wall_repulsion(
@@ -274,6 +295,8 @@ class Crowd:
         # without a start the person stands on the first goal and walks to the second
         self._first_target = np.where(given | (self.goal_counts == 1), 0, 1)
         self.walls = Walls(static)
+        self._strengths = np.append(np.full(n, config.person_strength), config.robot_strength)
+        self._ranges = np.append(np.full(n, config.person_range), config.robot_range)
         self.reset(0)
 
     def __len__(self) -> int:
@@ -327,22 +350,22 @@ class Crowd:
         desired = self.desired_velocities()
         speed = np.hypot(desired[:, 0], desired[:, 1])
         e = _unit(desired, speed)
-        people = disc_repulsion(
-            self.positions, self.radii, e, self.positions, self.radii,
-            cfg.person_strength, cfg.person_range, cfg.anisotropy, exclude_self=True,
+        n = len(self)
+        # the people and the robot in one pass: the robot is the last "other" disc
+        others = np.vstack([self.positions, np.asarray(robot_position, dtype=float)[None, :2]])
+        pairs = pair_repulsion(
+            self.positions, self.radii, e, others, np.append(self.radii, robot_radius),
+            self._strengths, self._ranges, cfg.anisotropy, exclude_self=True,
         )  # fmt: skip
-        robot = disc_repulsion(
-            self.positions, self.radii, e,
-            np.asarray(robot_position, dtype=float).reshape(1, 2), np.array([robot_radius]),
-            cfg.robot_strength, cfg.robot_range, cfg.anisotropy,
-        )  # fmt: skip
+        people = pairs[:, :n].sum(axis=1)
+        robot = pairs[:, n] * self.reactive[:, None]
         return Forces(
             driving=driving_force(self.velocities, desired, cfg.relaxation_time),
             people=people,
             walls=wall_repulsion(
                 self.positions, self.radii, self.walls, cfg.wall_strength, cfg.wall_range
             ),
-            robot=np.where(self.reactive[:, None], robot, 0.0),
+            robot=robot,
         )
 
     def step(self, time: float, dt: float, robot_pose: FloatArray, robot_radius: float) -> None:
@@ -460,5 +483,6 @@ __all__ = [
     "disc_repulsion",
     "driving_force",
     "logged_positions",
+    "pair_repulsion",
     "wall_repulsion",
 ]
