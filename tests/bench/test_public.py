@@ -75,8 +75,8 @@ def test_world_selection() -> None:
             public.parse_worlds(bad)
     with pytest.raises(InputError, match="takes no selection"):
         resolve_suites("smoke[1]")
-    with pytest.raises(InputError, match="dynamic"):
-        resolve_suites("mrpb[six_people]")
+    with pytest.raises(InputError, match="unknown MRPB scene 'atrium'"):
+        resolve_suites("mrpb[atrium]")
     with pytest.raises(InputError, match=r"unknown suite 'nope' \(known: all, paper-planning"):
         resolve_suites("nope[1]")
 
@@ -176,7 +176,8 @@ def test_mrpb_scenes_full_map_is_the_world_partial_map_the_prior() -> None:
     suite = SUITES.get("mrpb")
     assert isinstance(suite.generator, public.MrpbTests)
     tests = suite.generator.tests()
-    assert len(tests) == suite.default_trials == 25
+    assert len(tests) == suite.default_trials == 32
+    assert [t.kind == "dynamic" for t in tests] == [False] * 25 + [True] * 7
     k = next(i for i, t in enumerate(tests) if t.scene == "office02_partially_unknown")
     scn = suite.scenario(k, 0)
     assert scn.world.grid is not None and scn.prior_grid is not None
@@ -188,6 +189,46 @@ def test_mrpb_scenes_full_map_is_the_world_partial_map_the_prior() -> None:
     assert static.robot.footprint.radius == pytest.approx(0.15)  # the paper robot
     [sel] = resolve_suites("mrpb[maze,office02]")
     assert sel.default_trials == 6
+
+
+@needs_mrpb
+def test_mrpb_dynamic_scenes_have_the_pedestrians() -> None:
+    suite = SUITES.get("mrpb")
+    [office] = resolve_suites("mrpb[office02_dynamic]")
+    assert office.default_trials == 3
+    scn = office.scenario(0, 0)
+    assert scn.spec.world.map is not None and scn.spec.world.map.endswith("office02/map.yaml")
+    assert scn.prior_grid is scn.world.grid  # the map is known, the people are not
+    assert len(scn.spec.world.people) == 2 and scn.spec.world.crowd.goal_radius == 0.5
+    six = suite.scenario(31, 0)
+    assert six.name == "mrpb-six_people-1" and six.world.grid is None
+    assert len(six.spec.world.people) == 6
+    assert six.global_path is not None  # no map: the straight line
+    # d_o counts the pedestrians' bodies: a log row 1 m from actor1's start (1, 5)
+    log = {
+        "t": np.array([0.0, 1.0]),
+        "x": np.array([0.0, 0.0]),
+        "y": np.array([5.0, 5.0]),
+        "person0_x": np.array([1.0, 1.0]),
+        "person0_y": np.array([5.0, 5.0]),
+        **{f"person{i}_{a}": np.array([50.0, 50.0]) for i in range(1, 6) for a in "xy"},
+    }
+    result = SimpleNamespace(log=log, global_path=GeoPath(np.array([[0.0, 0.0], [1.0, 0.0]])))
+    m = public.mrpb_metrics(six, result)  # type: ignore[arg-type]
+    assert m["mrpb_d_o"] == pytest.approx(1.0 - 0.25)
+
+
+@needs_mrpb
+@pytest.mark.loop
+def test_the_full_stack_walks_through_six_people() -> None:
+    from hinav.sim.episode import run_episode
+
+    six = SUITES.get("mrpb").scenario(31, 0)
+    result = run_episode(six, seed=0)
+    assert result.success, result.metrics
+    assert "person5_x" in result.log.columns
+    m = public.mrpb_metrics(six, result)
+    assert 0.0 < m["mrpb_d_o"] < 5.0  # the pedestrians are near its way
 
 
 @needs_mrpb

@@ -44,8 +44,13 @@ def test_scene_kinds() -> None:
 def test_the_tests_match_the_config_files() -> None:
     tests = mrpb.load_tests()
     assert len(tests) == 32
-    assert sum(t.available for t in tests) == 25
-    assert {t.scene for t in tests if not t.available} == set(mrpb.DYNAMIC_SCENES)
+    assert all(t.available for t in tests)
+    dynamic = [t for t in tests if t.kind == "dynamic"]
+    assert {t.scene for t in dynamic} == set(mrpb.DYNAMIC_SCENES) and len(dynamic) == 7
+    six = next(t for t in dynamic if t.scene == "six_people")
+    assert (six.world_scene, six.prior_scene) == (None, None)
+    mall = next(t for t in dynamic if t.scene == "shopping_mall_dynamic")
+    assert (mall.world_scene, mall.prior_scene) == ("shopping_mall", "shopping_mall")
     office = next(t for t in tests if t.name == "office02-1")
     np.testing.assert_allclose(office.start, [-12.547, 8.542, 0.0])
     np.testing.assert_allclose(office.goal, [13.059, 1.702, 0.0])
@@ -165,3 +170,62 @@ def test_malformed_config_is_named(tmp_path: Path) -> None:
     [(start, goal)] = mrpb.parse_config(cfg)
     np.testing.assert_allclose(start, [1.0, 2.0, 0.0])
     np.testing.assert_allclose(goal, [3.0, 4.0, 1.5])
+
+
+# ------------------------------------------------------------------------ pedestrians
+
+
+def test_pedestrians_follow_the_gazebo_scripts() -> None:
+    """six_people's actor1 walks (1, 5) -> (1, 0) in 20 s, turns for 5 s, walks back in
+    20 s and turns for 5 s: a loop of two goals at 5 m / 20 s = 0.25 m/s; actor3's script
+    of eight waypoints is a loop of seven (the last closes it) at its mean speed."""
+    people = mrpb.pedestrians("six_people")
+    assert len(people) == 6
+    first = people[0]
+    assert first["goals"] == [[1.0, 5.0], [1.0, 0.0]]
+    assert first["speed"] == pytest.approx(0.25)
+    assert (first["mode"], first["reactive"], first["body"]) == ("loop", True, "legs")
+    third = people[2]
+    assert len(third["goals"]) == 7 and third["goals"][0] == [-1.0, 8.0]
+    length = 5 + 1 + 18**0.5 + 2**0.5 + 8**0.5 + 1 + 3
+    assert third["speed"] == pytest.approx(round(length / 80.0, 6))
+    assert [len(mrpb.pedestrians(s)) for s in ("office02_dynamic", "shopping_mall_dynamic")] == [
+        2,
+        2,
+    ]
+    with pytest.raises(InputError, match="no pedestrians"):
+        mrpb.pedestrians("maze")
+
+
+@needs_data
+@pytest.mark.parametrize("scene", ["office02_dynamic", "shopping_mall_dynamic"])
+def test_pedestrians_keep_walking_their_loops_on_the_map(scene: str) -> None:
+    """Every leg of every loop is free on the scene's map, and with PEDESTRIAN_CROWD each
+    pedestrian goes on round its loop for 300 s (none stalls at a wall)."""
+    from hinav.core.distance import DistanceField
+    from hinav.core.world import OccupancyGrid, World
+    from hinav.scenario.world import CrowdConfig, PersonSpec
+    from hinav.sim.crowd import Crowd
+
+    world_scene = mrpb.DYNAMIC_MAPS[scene]
+    assert world_scene is not None
+    g = load_map(mrpb.map_yaml(world_scene)).grid
+    grid = OccupancyGrid(
+        data=g.data, resolution=g.resolution, origin=g.origin, unknown_is_occupied=True
+    )
+    field = DistanceField(grid)
+    people = [PersonSpec.model_validate(p) for p in mrpb.pedestrians(scene)]
+    for person in people:
+        loop = np.array([*person.goals, person.goals[0]])
+        along = np.linspace(0.0, 1.0, 50)[:, None, None]
+        points = loop[:-1] + along * (loop[1:] - loop[:-1])
+        assert field.query(points.reshape(-1, 2)).min() >= person.radius
+    world = World(bounds=grid.extent, grid=grid)
+    crowd = Crowd(people, CrowdConfig.model_validate(mrpb.PEDESTRIAN_CROWD), world._static)
+    laps = np.zeros(len(people))
+    last = crowd.targets.copy()
+    for k in range(15_000):
+        crowd.step(k * 0.02, 0.02, np.array([100.0, 100.0, 0.0]), 0.15)
+        laps += (crowd.targets != last) / np.array([len(p.goals) for p in people])
+        last = crowd.targets.copy()
+    assert laps.min() >= 2.0

@@ -1,16 +1,21 @@
-"""Suite ``mrpb``: MRPB 1.0's static and partially-unknown start/goal tests.
+"""Suite ``mrpb``: MRPB 1.0's start/goal tests, static, partially unknown and dynamic.
 
 It reads the shared data folder at run time (:func:`hinav.io.barn.shared_data_dir`,
 ``$HINAV_DATA_DIR`` or ``../shared/data``); hinav ships none of it. A missing or malformed
 dataset file makes each trial an ``error`` row whose message names the file.
 
-Trial ``k`` (``hinav bench mrpb [--worlds maze,office02]``) is the ``k``-th available test
-of ``mrpb_start_goal.csv`` (25 of 32; the 7 tests of the three dynamic scenes are not
-available: their pedestrians move only as Gazebo plugins). The 10 cm maps; static scenes
-use the map as the true world *and* the prior; the partially-unknown scenes use the full
-map as the world (``world.map``) and the partial one as the planner's prior
-(``world.prior_map``); unknown cells of the true map are obstacles. No global path is
-given: it is planned by A* on the prior (:func:`~hinav.scenario.stack.resolve_global_path`).
+Trial ``k`` (``hinav bench mrpb [--worlds maze,office02]``) is the ``k``-th test of
+``mrpb_start_goal.csv`` (all 32: the 25 static and partially-unknown ones in file order,
+then the 7 dynamic ones). The 10 cm maps; static scenes use the map as the true
+world *and* the prior; the partially-unknown scenes use the full map as the world
+(``world.map``) and the partial one as the planner's prior (``world.prior_map``); unknown
+cells of the true map are obstacles. The dynamic scenes (office02_dynamic,
+shopping_mall_dynamic: the static map, known; six_people: no map, an open plane) add
+MRPB's pedestrians as ``world.people`` walking with the social force model
+(:func:`hinav.io.mrpb.pedestrians`: the Gazebo actors' scripted loops, reactive, legs for
+the lidar, :data:`~hinav.io.mrpb.PEDESTRIAN_CROWD`); the robot knows the map but not the
+people. No global path is given: it is planned by A* on the prior
+(:func:`~hinav.scenario.stack.resolve_global_path`; six_people: the straight line).
 Robot: the paper's robot (:data:`~hinav.bench.profiles.PAPER_ROBOT`: a 0.15 m disc,
 0.3 m/s, margin 0.1 m, the project's 5 m lidar). MRPB's own robot
 (:data:`~hinav.bench.profiles.PIONEER`: ``robot_radius: 0.25`` in its
@@ -26,7 +31,8 @@ checker (0.3 m in 20 s, else ``stuck``).
 
 MRPB's metrics (``doc/main.pdf``) map to hinav's as: ``d_o`` -> ``mrpb_d_o`` (min over
 cycles of the robot *centre*'s distance to the nearest obstacle cell of the true map, as
-MRPB's ``obs_dist_calculator``; ``min_clearance_m`` is the footprint's); ``p_o`` ->
+MRPB's ``obs_dist_calculator``, and in the dynamic scenes to the nearest pedestrian's
+body, whichever is nearer; ``min_clearance_m`` is the footprint's); ``p_o`` ->
 ``mrpb_p_o`` (MRPB's ``computeSafety`` with ``d_safe`` = radius + margin + half a cell =
 0.30 m, :func:`mrpb_d_safe`);
 ``T`` -> ``time_s``; ``C`` -> the ``control_ms_mean`` timing (planning layer + tracker per
@@ -63,24 +69,19 @@ def _mrpb_tests() -> tuple[mrpb.MrpbTest, ...]:
 
 
 def parse_scenes(text: str) -> tuple[str, ...]:
-    """MRPB scene names ``a,b,c`` (static or partially unknown).
+    """MRPB scene names ``a,b,c``.
 
     Raises:
-        InputError: An unknown or dynamic scene, or no scene.
+        InputError: An unknown scene, or no scene.
     """
     scenes = tuple(s.strip() for s in text.split(",") if s.strip())
     if not scenes:
         raise InputError(f"{text!r} selects no scene", field="--worlds")
     for s in scenes:
         try:
-            kind = mrpb.scene_kind(s)
+            mrpb.scene_kind(s)
         except InputError as exc:
             raise InputError(exc.reason, field="--worlds") from None
-        if kind == "dynamic":
-            raise InputError(
-                f"MRPB scene {s!r} is dynamic: not available (Gazebo-only pedestrians)",
-                field="--worlds",
-            )
     return scenes
 
 
@@ -109,7 +110,7 @@ class MrpbTests:
     """
 
     name: str = "mrpb"
-    version: int = 1
+    version: int = 2  # 2: the dynamic scenes are trials too
     scenes: tuple[str, ...] | None = None
     resolution: str = "10cm"
     profile: str = "paper"
@@ -123,8 +124,11 @@ class MrpbTests:
         }
 
     def tests(self) -> list[mrpb.MrpbTest]:
-        """The selected available tests, in file order."""
-        out = [t for t in _mrpb_tests() if t.available]
+        """The selected tests: the static and partially-unknown ones in file order, then
+        the dynamic ones (so trials 0 to 24 are the tests they were before the dynamic
+        scenes could run)."""
+        every = [t for t in _mrpb_tests() if t.available]
+        out = [t for t in every if t.kind != "dynamic"] + [t for t in every if t.kind == "dynamic"]
         if self.scenes is not None:
             out = [t for t in out if t.scene in self.scenes]
         return out
@@ -136,10 +140,18 @@ class MrpbTests:
                 f"trial {trial} is beyond the {len(tests)} selected MRPB tests", field="trial"
             )
         t = tests[trial]
-        world_map = str(mrpb.map_yaml(t.world_scene, self.resolution))
-        world: dict[str, Any] = {"map": world_map, "unknown_is_occupied": True}
+        world: dict[str, Any] = {}
+        if t.world_scene is not None:
+            world_map = str(mrpb.map_yaml(t.world_scene, self.resolution))
+            world = {"map": world_map, "unknown_is_occupied": True}
         if t.kind == "partially_unknown":
+            assert t.prior_scene is not None
             world["prior_map"] = str(mrpb.map_yaml(t.prior_scene, self.resolution))
+        if t.kind == "dynamic":
+            world["people"] = mrpb.pedestrians(t.scene)
+            world["crowd"] = dict(mrpb.PEDESTRIAN_CROWD)
+            if t.world_scene is None:
+                world["bounds"] = _open_plane_bounds(t, world["people"])
         return {
             "name": f"mrpb-{t.name}",
             "description": f"MRPB {t.kind} scene {t.scene}, test {t.test}.",
@@ -150,6 +162,18 @@ class MrpbTests:
             "sim": {"dt": 0.02, "control_period": 0.1, "max_time": 600.0, "goal_tolerance": 0.2},
             "seed": int(seed),
         }
+
+
+def _open_plane_bounds(
+    test: mrpb.MrpbTest, people: list[dict[str, Any]], margin: float = 3.0
+) -> list[float]:
+    """``[xmin, ymin, xmax, ymax]`` [m] of an open plane: the start, the goal and the
+    pedestrians' goals with ``margin`` [m] around them (Gazebo's plane has no edge)."""
+    pts = np.vstack(
+        [test.start[:2], test.goal[:2], *[np.asarray(p["goals"], dtype=float) for p in people]]
+    )
+    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    return [round(float(v), 6) for v in (*lo, *hi)]
 
 
 def select_mrpb(suite: Suite, text: str) -> Suite:
@@ -197,13 +221,21 @@ def mrpb_safety(t: np.ndarray, d: np.ndarray, d_safe: float) -> float:
 def mrpb_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any]:
     """MRPB's metrics that hinav's episode metrics do not have (module docstring)."""
     from hinav.core.distance import DistanceField
+    from hinav.sim.crowd import logged_positions
+    from hinav.sim.log import EpisodeLog
 
     grid = scenario.world.grid
-    assert grid is not None
     xy = np.column_stack([result.log["x"], result.log["y"]])
-    d = DistanceField(grid).query(xy) if len(xy) else np.zeros(0)
-    # DistanceField measures to the cell's edge; MRPB measures centre to centre.
-    d = d + 0.5 * grid.resolution
+    d = np.full(len(xy), np.inf)
+    if grid is not None and len(xy):
+        # DistanceField measures to the cell's edge; MRPB measures centre to centre.
+        d = DistanceField(grid).query(xy) + 0.5 * grid.resolution
+    log = result.log
+    people = logged_positions(log.columns if isinstance(log, EpisodeLog) else log)
+    if people is not None and len(xy):
+        radii = np.array([p.radius for p in scenario.spec.world.people])
+        to_people = np.linalg.norm(people - xy[:, None, :], axis=-1) - radii
+        d = np.minimum(d, to_people.min(axis=1))
     t = np.asarray(result.log["t"], dtype=float)
     d_safe = mrpb_d_safe(scenario)
     return {
@@ -235,8 +267,9 @@ def mrpb_report(summary: dict[str, Any]) -> list[str]:
         "footprint within its margin of an obstacle); T: travel time; "
         "C: planning layer + tracker "
         "time per cycle (wall clock, this machine); f_ps, f_vs: path and velocity "
-        "smoothness. Not available: the 7 tests of the dynamic scenes "
-        f"({', '.join(mrpb.DYNAMIC_SCENES)}): their pedestrians exist only as Gazebo plugins.",
+        "smoothness. The dynamic scenes "
+        f"({', '.join(mrpb.DYNAMIC_SCENES)}) have MRPB's pedestrians (social force model); "
+        "their d_o counts the pedestrians' bodies too.",
         "",
     ]
     header = ["method", "success (95 % CI)", *[c[0] for c in MRPB_COLUMNS]]
@@ -256,9 +289,9 @@ def mrpb_report(summary: dict[str, Any]) -> list[str]:
 SUITES.register("mrpb")(
     Suite(
         name="mrpb",
-        description="MRPB 1.0: 25 static / partially-unknown start-goal tests on the 10 cm "
-        "maps, MRPB's metrics; --worlds scene,scene",
-        default_trials=25,
+        description="MRPB 1.0: 32 static / partially-unknown / dynamic start-goal tests on "
+        "the 10 cm maps, MRPB's metrics; --worlds scene,scene",
+        default_trials=32,
         methods=_stacks(None),
         generator=MrpbTests(),
         metrics=(
