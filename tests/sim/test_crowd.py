@@ -89,6 +89,25 @@ def test_an_occupancy_grid_wall_repels_like_the_polygon() -> None:
     np.testing.assert_allclose(f.walls, [[0.0, -10.0 * math.exp(-0.75 / 0.2)]], rtol=1e-9)
 
 
+def test_a_deep_overlap_pushes_hard_but_finitely() -> None:
+    cfg = CrowdConfig(person_range=0.01, wall_range=0.01)
+    wall = PolygonObstacle(np.array([[-1.0, 0.0], [1.0, 0.0], [1.0, 1.0], [-1.0, 1.0]]))
+    world = World(bounds=(-5, -5, 5, 5), polygons=(wall,))
+    people = [
+        person(goals=[[0.0, -3.0]], start=[0.0, -0.5]),
+        person(goals=[[0.0, -3.0]], start=[0.01, -0.5]),
+        person(goals=[[0.0, -3.0]], start=[0.5, 0.2]),  # inside the wall
+    ]
+    crowd = Crowd(people, cfg, world.static_snapshot())
+    f = crowd.forces(FAR, 0.15)
+    assert np.all(np.isfinite(f.total))
+    assert f.people[0, 0] < 0 < f.people[1, 0]  # pushed apart
+    assert f.walls[2, 1] < 0  # out of the wall, through its nearest face (y = 0)
+    walk(crowd, 0.2)
+    assert np.all(np.isfinite(crowd.positions))
+    assert np.hypot(*crowd.velocities.T).max() <= 1.3 * 1.2 + 1e-9
+
+
 # ------------------------------------------------------------------ walking to goals
 
 

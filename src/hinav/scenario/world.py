@@ -196,7 +196,7 @@ MAX_WALKING_SPEED = 5.0
 
 Strength = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.0, le=1000.0)]
 """[m/s^2] A repulsion's strength (forces per unit mass)."""
-Range = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0.0, le=100.0)]
+Range = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0.01, le=100.0)]
 """[m] A repulsion's range."""
 SpeedFactor = Annotated[float, Strict(), AllowInfNan(False), Field(ge=1.0, le=3.0)]
 """[-] A person's speed cap over its desired speed."""

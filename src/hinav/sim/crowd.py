@@ -60,6 +60,7 @@ seed: independent of the simulator's and the faults' draws."""
 
 _MODES = {"once": 0, "loop": 1, "pingpong": 2}
 _TINY = 1e-12  # [m] distances below this have no direction
+_MAX_EXPONENT = 30.0  # [-] a deep overlap pushes hard but finitely (exp(30) ~ 1e13)
 
 
 def anisotropy(cos_phi: FloatArray, weight_behind: float) -> FloatArray:
@@ -121,7 +122,8 @@ def pair_repulsion(
     inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=dist > _TINY)
     nx, ny = dx * inv, dy * inv
     cos_phi = -(nx * directions[:, 0, None] + ny * directions[:, 1, None])
-    magnitude = strength * np.exp((radii[:, None] + other_radii[None, :] - dist) / range_)
+    overlap = (radii[:, None] + other_radii[None, :] - dist) / range_
+    magnitude = strength * np.exp(np.minimum(overlap, _MAX_EXPONENT))
     magnitude *= anisotropy(cos_phi, weight_behind)
     return np.stack([magnitude * nx, magnitude * ny], axis=-1)
 
@@ -234,7 +236,7 @@ def wall_repulsion(
         range_: ``B_W`` [m].
     """
     dist, normal = walls.nearest(positions)
-    magnitude = strength * np.exp((radii[:, None] - dist) / range_)
+    magnitude = strength * np.exp(np.minimum((radii[:, None] - dist) / range_, _MAX_EXPONENT))
     return np.asarray(np.einsum("nk,nkd->nd", magnitude, normal))
 
 
