@@ -102,6 +102,7 @@ def paths_figure(
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
+    from hinav.sim.crowd import logged_positions
     from hinav.viz.plots import draw_world
 
     first = next(iter(logs.values()))
@@ -131,6 +132,13 @@ def paths_figure(
                     zorder=5,
                     label=f"{m}: local paths" if j == 0 else None,
                 )
+        people = logged_positions(lg.columns)
+        if people is not None and i == 0:  # they react to each robot: the first method's
+            for k in range(people.shape[1]):
+                ax.plot(
+                    people[:, k, 0], people[:, k, 1], ":", color="tab:pink", lw=1.0, zorder=5,
+                    label=f"people ({m})" if k == 0 else None,
+                )  # fmt: skip
         if moving_snapshots and scn.world.moving and len(lg.columns["t"]):
             t = lg.columns["t"]
             for k, tk in enumerate(np.linspace(0.0, float(t[-1]), 6)):
