@@ -202,6 +202,7 @@ def test_mrpb_dynamic_scenes_have_the_pedestrians() -> None:
     assert len(scn.spec.world.people) == 2 and scn.spec.world.crowd.goal_radius == 0.5
     six = suite.scenario(31, 0)
     assert six.name == "mrpb-six_people-1" and six.world.grid is None
+    assert six.world.bounds == (-50.0, -50.0, 50.0, 50.0)  # Gazebo's ground plane
     assert len(six.spec.world.people) == 6
     assert six.global_path is not None  # no map: the straight line
     # d_o counts the pedestrians' bodies: a log row 1 m from actor1's start (1, 5)

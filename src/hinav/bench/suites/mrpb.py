@@ -10,7 +10,8 @@ then the 7 dynamic ones). The 10 cm maps; static scenes use the map as the true
 world *and* the prior; the partially-unknown scenes use the full map as the world
 (``world.map``) and the partial one as the planner's prior (``world.prior_map``); unknown
 cells of the true map are obstacles. The dynamic scenes (office02_dynamic,
-shopping_mall_dynamic: the static map, known; six_people: no map, an open plane) add
+shopping_mall_dynamic: the static map, known; six_people: no map, Gazebo's 100 m x 100 m
+ground plane, :data:`OPEN_PLANE_BOUNDS`) add
 MRPB's pedestrians as ``world.people`` walking with the social force model
 (:func:`hinav.io.mrpb.pedestrians`: the Gazebo actors' scripted loops, reactive, legs for
 the lidar, :data:`~hinav.io.mrpb.PEDESTRIAN_CROWD`); the robot knows the map but not the
@@ -151,7 +152,7 @@ class MrpbTests:
             world["people"] = mrpb.pedestrians(t.scene)
             world["crowd"] = dict(mrpb.PEDESTRIAN_CROWD)
             if t.world_scene is None:
-                world["bounds"] = _open_plane_bounds(t, world["people"])
+                world["bounds"] = list(OPEN_PLANE_BOUNDS)
         return {
             "name": f"mrpb-{t.name}",
             "description": f"MRPB {t.kind} scene {t.scene}, test {t.test}.",
@@ -164,16 +165,9 @@ class MrpbTests:
         }
 
 
-def _open_plane_bounds(
-    test: mrpb.MrpbTest, people: list[dict[str, Any]], margin: float = 3.0
-) -> list[float]:
-    """``[xmin, ymin, xmax, ymax]`` [m] of an open plane: the start, the goal and the
-    pedestrians' goals with ``margin`` [m] around them (Gazebo's plane has no edge)."""
-    pts = np.vstack(
-        [test.start[:2], test.goal[:2], *[np.asarray(p["goals"], dtype=float) for p in people]]
-    )
-    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
-    return [round(float(v), 6) for v in (*lo, *hi)]
+OPEN_PLANE_BOUNDS: Final = [-50.0, -50.0, 50.0, 50.0]
+"""[m] six_people's world: the ground plane of ``six_people.world`` (``<size>100 100``,
+centred on the origin; nothing else). Leaving it is leaving the world."""
 
 
 def select_mrpb(suite: Suite, text: str) -> Suite:
@@ -313,6 +307,7 @@ SUITES.register("mrpb")(
 
 __all__ = [
     "MRPB_COLUMNS",
+    "OPEN_PLANE_BOUNDS",
     "MrpbTests",
     "mrpb_d_safe",
     "mrpb_metrics",
