@@ -19,7 +19,9 @@ paper's table beside our figures) and its figures, and ends with one
   shared data folder;
 * ``soak`` (:mod:`.soak`): short random episodes with random faults;
 * ``corners`` (:mod:`.corners`): the route worlds with bare right-angle corners (no
-  rounding), for turning at kinks and ``standstill_s``.
+  rounding), for turning at kinks and ``standstill_s``;
+* ``crossing`` (:mod:`.crossing`): people crossing an aisle back and forth at walking
+  speeds, reactive and oblivious, for yielding (``yield_s``).
 
 ``hinav bench all`` runs the group ``all`` (:data:`PAPER_SUITES`). Adding a suite: a new
 module here and one import line below.
@@ -40,6 +42,7 @@ from hinav.bench.suite import (
 from hinav.bench.suites import (  # the suites register themselves on import
     barn,
     corners,
+    crossing,
     mrpb,
     paper_planning,
     paper_tracking,
@@ -157,6 +160,7 @@ __all__ = [
     "barn",
     "corners",
     "corridor_exists",
+    "crossing",
     "global_path_of",
     "mrpb",
     "paper_planning",
