@@ -116,3 +116,17 @@ def test_missing_map_file_is_named(tmp_path: Path) -> None:
 def test_unknown_builtin_lists_the_known() -> None:
     with pytest.raises(InputError, match="built-in"):
         load_scenario("no-such-scenario")
+
+
+def test_a_builtin_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch) -> None:
+    import pytest
+
+    from hinav.errors import InputError
+    from hinav.scenario.spec import resolve_scenario
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "aisle").mkdir()  # e.g. the output folder of hinav run aisle --out aisle
+    assert resolve_scenario("aisle").name == "aisle.yaml"
+    (tmp_path / "results").mkdir()
+    with pytest.raises(InputError, match="is a folder, not a scenario file"):
+        resolve_scenario("results")

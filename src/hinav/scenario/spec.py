@@ -262,13 +262,16 @@ def builtin_path(name: str) -> FsPath:
 
 
 def resolve_scenario(name_or_path: str | FsPath | None) -> FsPath:
-    """A path to an existing file, or the file of a built-in scenario name."""
+    """A path to an existing file, or the file of a built-in scenario name (also when a
+    folder of that name is in the working directory: ``hinav run aisle --out aisle``)."""
     if name_or_path is None:
         return builtin_path(DEFAULT_SCENARIO)
     p = FsPath(name_or_path)
-    if p.exists() or p.suffix in (".yaml", ".yml") or "/" in str(name_or_path):
+    if p.is_file() or p.suffix in (".yaml", ".yml") or "/" in str(name_or_path):
         return p
-    return builtin_path(str(name_or_path))
+    if p.is_dir() and str(name_or_path) not in builtin_scenarios():
+        raise InputError("is a folder, not a scenario file", source=p)
+    return builtin_path(str(name_or_path))  # a built-in name wins over a folder of it
 
 
 def load_scenario(name_or_path: str | FsPath | None = None, *, data: Any = None) -> Scenario:

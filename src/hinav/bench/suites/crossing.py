@@ -135,7 +135,18 @@ def crossing_metrics(scenario: Scenario, result: EpisodeResult) -> dict[str, Any
 
 
 def report(summary: dict[str, Any]) -> list[str]:
-    """Success, both kinds of collision, yielding and duration per method."""
+    """The crossing suite's table (:func:`people_table`) with its targets."""
+    return people_table(
+        summary,
+        "People crossing a 3.2 m aisle back and forth through cross aisles, 1-3 people at "
+        "0.3-1.4 m/s, reactive (even trials) and oblivious (odd trials). Targets for the "
+        "full stack: success >= 95 %, no collision while moving, struck at rest < 1 %.",
+    )
+
+
+def people_table(summary: dict[str, Any], intro: str) -> list[str]:
+    """Success, both kinds of collision, yielding and duration per method, after
+    ``intro``."""
     rows = []
     for name, m in summary["methods"].items():
         counts = m.get("status_counts", {})
@@ -157,13 +168,7 @@ def report(summary: dict[str, Any]) -> list[str]:
         "method", "success", "collided moving (share)", "struck at rest (share)",
         "other endings", "yield_s", "time_s (successful)", "min_clearance_m",
     ]  # fmt: skip
-    return [
-        "People crossing a 3.2 m aisle back and forth through cross aisles, 1-3 people at "
-        "0.3-1.4 m/s, reactive (even trials) and oblivious (odd trials). Targets for the "
-        "full stack: success >= 95 %, no collision while moving, struck at rest < 1 %.",
-        "",
-        *_table(header, rows),
-    ]
+    return [intro, "", *_table(header, rows)]
 
 
 SUITES.register(NAME)(
@@ -182,4 +187,4 @@ SUITES.register(NAME)(
 )
 
 
-__all__ = ["CROSSING", "CrossingAisle", "crossing_metrics", "report"]
+__all__ = ["CROSSING", "CrossingAisle", "crossing_metrics", "people_table", "report"]

@@ -54,11 +54,15 @@ class PersonScene:
     def params(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
+    def speed_range(self) -> tuple[float, float]:
+        """The person's walking speeds [m/s]: the paper's scene, U(0.25, 0.4)."""
+        return (0.25, 0.4)
+
     def spec(self, trial: int, seed: int) -> dict[str, Any]:
         rng = world_rng(seed, trial, self.name)
         x0 = 5.0 + float(rng.uniform(-0.5, 0.5))
         ys = rng.uniform(0.6, 1.0, size=3)
-        speed = float(rng.uniform(0.25, 0.4))
+        speed = float(rng.uniform(*self.speed_range()))
         t0 = float(rng.uniform(0.0, 5.0))
         waypoints = [[_r(x0), _r(ys[0])], [_r(x0 + 3.0), _r(-ys[1])], [_r(x0 + 6.0), _r(ys[2])]]
         person = {
