@@ -10,7 +10,9 @@ trials could not run (status ``error``: a missing planner or controller, a trial
 raised, a worker pool that broke down; ``--resume`` runs them again); 2 for invalid input
 (an unknown suite, with the known ones listed; a directory that already holds results
 without ``--resume``; bad option values; an unreachable ``--scheduler``; a suite whose
-method turns the safety layer off, see :func:`hinav.bench.suite.require_safety`).
+method turns the safety layer off, see :func:`hinav.bench.suite.require_safety`; a suite
+whose public dataset is not installed, naming the extra to install, see
+:func:`hinav.bench.suite.require_datasets`).
 ``report`` exits 0, or 2 when the directory holds no store.
 """
 
@@ -143,7 +145,7 @@ def bench(
     from hinav.bench.report import build_report, summarize
     from hinav.bench.runner import run_suite
     from hinav.bench.store import read_store
-    from hinav.bench.suite import require_safety
+    from hinav.bench.suite import require_datasets, require_safety
     from hinav.bench.suites import resolve_suites, select_methods
 
     try:
@@ -154,6 +156,7 @@ def bench(
         for name, value, most in (("--trials", trials, MAX_TRIALS), ("--jobs", jobs, MAX_JOBS)):
             if value is not None and value > most:  # planning them alone would take ages
                 raise InputError(f"must be at most {most}, got {value}", field=name)
+        require_datasets(resolve_suites(suite))  # before a selection reads the data
         suites = resolve_suites(suite if worlds is None else f"{suite}[{worlds}]")
         if methods is not None:
             suites = select_methods(suites, methods)

@@ -182,6 +182,9 @@ class Suite:
             ``summary.json`` and tabulated after the section), or ``None``.
         figures: The suite's report figures, in order; empty: the driven paths of every
             stored method (:func:`~hinav.bench.figures.suite_paths`).
+        datasets: The public datasets it reads (:data:`hinav.io.datasets.DATASETS` names);
+            ``hinav bench`` refuses to start (exit 2, naming the extra to install) while
+            one is not found.
     """
 
     name: str
@@ -196,6 +199,7 @@ class Suite:
     report: ReportSection | None = None
     comparisons: Comparisons | None = None
     figures: tuple[FigureFn, ...] = ()
+    datasets: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.methods]
@@ -276,6 +280,23 @@ def require_safety(suites: Sequence[Suite], seed: int = 0) -> None:
                     )
 
 
+def require_datasets(suites: Sequence[Suite]) -> None:
+    """Refuse a benchmark whose public dataset (:attr:`Suite.datasets`) is not found.
+
+    Raises:
+        InputError: One line naming the suite, the dataset and the extra that installs it
+            (:func:`hinav.io.datasets.require_dataset`).
+    """
+    from hinav.io.datasets import require_dataset
+
+    for suite in suites:
+        for name in suite.datasets:
+            try:
+                require_dataset(name)
+            except InputError as exc:
+                raise InputError(exc.reason, source=suite.name) from None
+
+
 __all__ = [
     "GROUPS",
     "SUITES",
@@ -286,6 +307,7 @@ __all__ = [
     "ReportSection",
     "Suite",
     "WorldGenerator",
+    "require_datasets",
     "require_safety",
     "stack",
     "trial_seed",

@@ -79,8 +79,9 @@ def list_components(
         typer.Argument(help="A benchmark suite: list its methods (for hinav bench --methods)."),
     ] = None,
 ) -> None:
-    """Name the planners, controllers, sub-goal selectors, critics, built-in scenarios and
-    benchmark suites; with SUITE, that suite's methods."""
+    """Name the planners, controllers, sub-goal selectors, critics, built-in scenarios,
+    benchmark suites and datasets (installed or not, and where); with SUITE, that suite's
+    methods."""
     if suite is not None:
         _list_suite(suite)
         return
@@ -125,6 +126,42 @@ def list_components(
     for name, desc in suite_table():
         table.add_row(name, desc)
     console.print(table)
+    _list_datasets()
+
+
+def _list_datasets() -> None:
+    """The public datasets: whether each is installed, where, and which rule found it."""
+    from rich.markup import escape
+
+    from hinav.io.datasets import DATA_DIR_ENV, DATASETS, INSTALL_HINT, find_dataset
+
+    table = Table(
+        title=escape(f"benchmark datasets ({INSTALL_HINT}; {DATA_DIR_ENV} overrides)"),
+        title_justify="left",
+    )
+    table.add_column("name", no_wrap=True)
+    for col in ("licence", "status", "where"):
+        table.add_column(col, overflow="fold")
+    for d in DATASETS:
+        loc = find_dataset(d.name)
+        if loc.found:
+            status = f"installed ({_source_label(loc.source)})"
+        else:
+            status = "[red]not installed[/]"
+        table.add_row(d.name, d.licence, status, escape(str(loc.path)))
+    # piped output is not cut to 80 columns: the paths stay whole in a file or a CI log
+    (console if console.is_terminal else Console(width=200)).print(table)
+
+
+def _source_label(source: str) -> str:
+    if source != "hinav-benchmarks":
+        return source
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return f"hinav-benchmarks {version('hinav-benchmarks')}"
+    except PackageNotFoundError:  # on the path but not installed (a source tree)
+        return "hinav-benchmarks"
 
 
 def _list_suite(name: str) -> None:

@@ -1,6 +1,7 @@
 """BARN (Benchmark for Autonomous Robot Navigation) worlds, paths and the challenge score.
 
-Reads the copy of BARN in ``<data>/barn`` (see its README): for world ``i`` in 0..299
+Reads the copy of BARN in ``<data>/barn`` (see its README; where it is found:
+:mod:`hinav.io.datasets`): for world ``i`` in 0..299
 
 * ``derived/cylinders/cylinders_{i}.npy``: ``(N, 2)`` world-frame centres [m] of every
   Gazebo cylinder of ``world_i.world`` (radius 0.075 m), the 96 containment-wall
@@ -34,7 +35,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,9 +44,7 @@ import numpy as np
 
 from hinav._types import FloatArray, IntArray
 from hinav.errors import InputError
-
-DATA_DIR_ENV: Final = "HINAV_DATA_DIR"
-"""Environment variable naming the shared data folder (holding ``barn/``, ``mrpb/``)."""
+from hinav.io.datasets import DATA_DIR_ENV, dataset_dir
 
 N_WORLDS: Final = 300
 """Static BARN worlds 0..299 (DynaBARN's 300..359 need Gazebo plugins: not supported)."""
@@ -83,23 +81,13 @@ _RUNPY_Y0: Final = 5.075  # [m] ... y = 0.15 c + 5.075
 
 
 def shared_data_dir() -> Path:
-    """The shared data folder: ``$HINAV_DATA_DIR``, else ``../shared/data`` from the
-    working directory, else ``../shared/data`` beside the source checkout.
+    """The data root that holds (or would hold) BARN: ``barn_dir().parent``.
 
-    The first candidate that exists is returned; if none does, the first candidate (so an
-    error message names where the data was expected).
+    Kept for callers that want one folder; the datasets are looked up one by one
+    (:func:`hinav.io.datasets.find_dataset`: ``$HINAV_DATA_DIR``, the ``hinav-benchmarks``
+    package, ``../shared/data``).
     """
-    env = os.environ.get(DATA_DIR_ENV)
-    if env:
-        return Path(env)
-    candidates = [
-        Path.cwd().parent / "shared" / "data",
-        Path(__file__).resolve().parents[3].parent / "shared" / "data",
-    ]
-    for c in candidates:
-        if c.is_dir():
-            return c
-    return candidates[0]
+    return dataset_dir("barn").parent
 
 
 def dataset_csv_rows(
@@ -124,8 +112,9 @@ def dataset_csv_rows(
 
 
 def barn_dir(root: Path | str | None = None) -> Path:
-    """The BARN folder: ``root / "barn"`` (``root`` defaults to :func:`shared_data_dir`)."""
-    return (Path(root) if root is not None else shared_data_dir()) / "barn"
+    """The BARN folder: ``root / "barn"``, by default where
+    :func:`hinav.io.datasets.find_dataset` finds it (it may not exist)."""
+    return Path(root) / "barn" if root is not None else dataset_dir("barn")
 
 
 def _check_index(index: int) -> int:
@@ -485,6 +474,7 @@ def summarize_dwa_log(runs: list[DwaRun], index: dict[int, IndexRow]) -> dict[st
 __all__ = [
     "CELL",
     "CYLINDER_RADIUS",
+    "DATA_DIR_ENV",
     "GOAL",
     "N_WORLDS",
     "START",

@@ -1,6 +1,6 @@
 """MRPB 1.0 (Mobile Robot Local Planning Benchmark) scenes and start/goal tests.
 
-Reads the copy of MRPB in ``<data>/mrpb`` (see its README):
+Reads the copy of MRPB in ``<data>/mrpb`` (see its README; where: :mod:`hinav.io.datasets`):
 
 * ``map10cm/<scene>/map.yaml`` (+ ``map.pgm``): the scenes at 0.1 m/px, 380 x 380 px with
   origin (-19, -19), the maps ``move_base_benchmark.launch`` uses by default; ``maps/<scene>``
@@ -35,7 +35,8 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.errors import InputError
-from hinav.io.barn import dataset_csv_rows, shared_data_dir
+from hinav.io.barn import dataset_csv_rows
+from hinav.io.datasets import dataset_dir
 
 STATIC_SCENES: Final = (
     "maze",
@@ -80,8 +81,9 @@ _CONFIG_KEYS: Final = (
 
 
 def mrpb_dir(root: Path | str | None = None) -> Path:
-    """The MRPB folder: ``root / "mrpb"`` (``root`` defaults to the shared data folder)."""
-    return (Path(root) if root is not None else shared_data_dir()) / "mrpb"
+    """The MRPB folder: ``root / "mrpb"``, by default where
+    :func:`hinav.io.datasets.find_dataset` finds it (it may not exist)."""
+    return Path(root) / "mrpb" if root is not None else dataset_dir("mrpb")
 
 
 def scene_kind(scene: str) -> Kind:

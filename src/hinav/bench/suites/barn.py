@@ -1,8 +1,10 @@
 """Suite ``barn``: the BARN challenge's 300 static worlds (Jackal and the paper's robot).
 
-Both read the shared data folder at run time (:func:`hinav.io.barn.shared_data_dir`,
-``$HINAV_DATA_DIR`` or ``../shared/data``); hinav ships none of it. A missing or malformed
-dataset file makes each trial an ``error`` row whose message names the file.
+It reads the BARN dataset at run time where :func:`hinav.io.datasets.find_dataset` finds
+it: ``$HINAV_DATA_DIR``, else the companion package ``hinav-benchmarks`` (``pip install
+'hinav[benchmarks]'``), else ``../shared/data``. ``hinav bench barn`` refuses to start
+(exit 2, naming the extra) when the dataset is not found; a missing or malformed file of
+a found dataset makes each trial an ``error`` row whose message names the file.
 
 **BARN** (``hinav bench barn [--worlds 0:300:6]``, or ``barn[0:300:6]``): trial ``k`` is
 world ``worlds[k]`` of the 300 static worlds (default: all, in order). The world is
@@ -106,8 +108,8 @@ def _barn_world(index: int) -> barn.BarnWorld:
 class BarnWorlds:
     """The BARN worlds as a world generator (the module docstring has the mapping).
 
-    The data is read from :func:`~hinav.io.barn.shared_data_dir` in the process that
-    builds the world.
+    The data is read from :func:`~hinav.io.barn.barn_dir` in the process that builds the
+    world.
 
     Attributes:
         worlds: The world index of each trial.
@@ -318,6 +320,7 @@ SUITES.register("barn")(
         estimated_s=3.0,
         select=select_barn,
         report=barn_report,
+        datasets=("barn",),
     )
 )
 

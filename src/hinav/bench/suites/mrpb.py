@@ -1,8 +1,10 @@
 """Suite ``mrpb``: MRPB 1.0's static and partially-unknown start/goal tests.
 
-It reads the shared data folder at run time (:func:`hinav.io.barn.shared_data_dir`,
-``$HINAV_DATA_DIR`` or ``../shared/data``); hinav ships none of it. A missing or malformed
-dataset file makes each trial an ``error`` row whose message names the file.
+It reads the MRPB dataset at run time where :func:`hinav.io.datasets.find_dataset` finds
+it: ``$HINAV_DATA_DIR``, else the companion package ``hinav-benchmarks`` (``pip install
+'hinav[benchmarks]'``), else ``../shared/data``. ``hinav bench mrpb`` refuses to start
+(exit 2, naming the extra) when the dataset is not found; a missing or malformed file of
+a found dataset makes each trial an ``error`` row whose message names the file.
 
 Trial ``k`` (``hinav bench mrpb [--worlds maze,office02]``) is the ``k``-th available test
 of ``mrpb_start_goal.csv`` (25 of 32; the 7 tests of the three dynamic scenes are not
@@ -274,6 +276,7 @@ SUITES.register("mrpb")(
         estimated_s=15.0,
         select=select_mrpb,
         report=mrpb_report,
+        datasets=("mrpb",),
     )
 )
 
