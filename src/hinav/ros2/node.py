@@ -109,7 +109,6 @@ class NavigatorNode(Node):
     Args:
         core: The navigator logic.
         name: Node name.
-        log: Called with status changes (default: the node's logger).
     """
 
     def __init__(self, core: NavigatorCore, name: str = "hinav") -> None:
