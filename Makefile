@@ -4,7 +4,11 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hinav-installed
-EXTRAS ?= dev,dask,bag,gym,animate,ros2
+EXTRAS ?= dev,dask,bag,gym,animate,ros2,docs
+# the tested dependency set (CPython 3.11, Linux x86_64): `make setup` installs with it; `make lock` regenerates it (see the README, "Install")
+CONSTRAINTS := constraints.txt
+LOCK_EXTRAS := dev dask bag gym animate ros2 docs release
+UV_VERSION  := 0.13.15
 # pytest processes per tier (pytest-xdist); JOBS=0 runs in this process
 JOBS   ?= 2
 
@@ -23,13 +27,16 @@ XDIST  := $(if $(filter-out 0 1,$(JOBS)),-n $(JOBS) --dist worksteal,)
 NOT_OWN_TARGET := not slow and not ros2
 
 .PHONY: setup demo test lint typecheck unit test-unit test-loop test-fuzz test-slow test-ros2 \
-	goldens clean
+	goldens docs lock clean
 
-$(STAMP): pyproject.toml
+# hinav with the extras, and the datasets as the editable companion package (the tests
+# read them from there, as an installed hinav[benchmarks] does)
+$(STAMP): pyproject.toml $(CONSTRAINTS) packages/hinav-benchmarks/pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "hinav needs Python >= 3.11")'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[$(EXTRAS)]'
+	$(BIN)/python -m pip install --quiet -c $(CONSTRAINTS) -e '.[$(EXTRAS)]' \
+		-e packages/hinav-benchmarks
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -71,6 +78,21 @@ test-ros2: $(DEPS)
 # regenerate the golden per-cycle logs (tests/goldens/data) after a deliberate behaviour change
 goldens: $(DEPS)
 	$(BIN)/python tests/goldens/goldens.py --write
+
+# the reference (mkdocs.yml: the README's sections and an API page per subpackage),
+# warnings are errors; into out/site
+docs: $(DEPS)
+	$(BIN)/python -m mkdocs build --strict --site-dir out/site
+
+# regenerate constraints.txt from pyproject.toml; pins already there are kept where they
+# still fit (UPGRADE=1 moves every pin to the newest release)
+lock:
+	rm -rf /tmp/hinav-lock && $(PYTHON) -m venv /tmp/hinav-lock
+	/tmp/hinav-lock/bin/python -m pip install --quiet uv==$(UV_VERSION)
+	/tmp/hinav-lock/bin/uv pip compile pyproject.toml $(addprefix --extra ,$(LOCK_EXTRAS)) \
+		--python-version 3.11 --python-platform linux $(if $(UPGRADE),--upgrade,) \
+		--quiet -o $(CONSTRAINTS)
+	rm -rf /tmp/hinav-lock
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
