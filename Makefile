@@ -5,7 +5,8 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hinav-installed
 EXTRAS ?= dev,dask,bag,gym,animate,ros2,docs
-# the tested dependency set (CPython 3.11, Linux x86_64): `make setup` installs with it; `make lock` regenerates it (see the README, "Install")
+# the tested dependency set (CPython 3.11, Linux x86_64): `make setup` and `make
+# wheel-check` install with it; `make lock` regenerates it (see the README, "Install")
 CONSTRAINTS := constraints.txt
 LOCK_EXTRAS := dev dask bag gym animate ros2 docs release
 UV_VERSION  := 0.13.15
@@ -27,7 +28,7 @@ XDIST  := $(if $(filter-out 0 1,$(JOBS)),-n $(JOBS) --dist worksteal,)
 NOT_OWN_TARGET := not slow and not ros2
 
 .PHONY: setup demo test lint typecheck unit test-unit test-loop test-fuzz test-slow test-ros2 \
-	goldens docs lock clean
+	goldens docs wheel-check lock clean
 
 # hinav with the extras, and the datasets as the editable companion package (the tests
 # read them from there, as an installed hinav[benchmarks] does)
@@ -83,6 +84,11 @@ goldens: $(DEPS)
 # warnings are errors; into out/site
 docs: $(DEPS)
 	$(BIN)/python -m mkdocs build --strict --site-dir out/site
+
+# build both sdists and wheels, twine check them, install the wheels (hinav[benchmarks])
+# into a fresh venv in a temporary folder with no shared/ above it, smoke-test there
+wheel-check:
+	PYTHON=$(PYTHON) bash .ci/wheel-check.sh
 
 # regenerate constraints.txt from pyproject.toml; pins already there are kept where they
 # still fit (UPGRADE=1 moves every pin to the newest release)
