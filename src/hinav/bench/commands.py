@@ -137,6 +137,9 @@ def bench(
 ) -> None:
     """Run a benchmark suite into DIR/results.sqlite, then write its report.
 
+    barn and mrpb read the public datasets: pip install 'hinav\\[benchmarks]' (`hinav list`
+    shows which are installed and where; HINAV_DATA_DIR overrides).
+
     Exit 0 when every trial ran and was stored, whatever the episodes' outcomes (a
     collision or a timeout is a result, counted in the success rate); 1 when some trials
     could not run (--resume retries them); 2 for invalid input; 143 when stopped by
