@@ -297,7 +297,7 @@ class HierarchicalPlanner:
             assert mem.local is not None
             s = self._lproj.project(mem.local, obs.pose, mem.version).s
         verdict = self.people.decide(
-            self._followed(), s, float(obs.velocity[0]), self.speed, obs.time
+            self._followed(), s, float(obs.velocity[0]), self.speed, obs.time, obs.pose[:2]
         )
         if verdict.yielding:  # waiting for a mover is not standing on a dead path
             pose = np.asarray(obs.pose, dtype=float).copy()

@@ -30,6 +30,9 @@ from hinav.planning.states import PlannerState
 from hinav.planning.tracking import MovingObstacleTracker, Track
 from hinav.planning.yielding import YieldToMovers, YieldVerdict, crossing
 
+STOPPED_TIME = 3.0
+"""[s] Stopped this long with no way round the movers it goes round: yield to them."""
+
 
 def drop_points(points: FloatArray, drop: FloatArray) -> FloatArray:
     """``points`` ``(P, 2)`` without those equal to one of ``drop`` ``(Q, 2)`` [m]."""
@@ -57,6 +60,8 @@ class MoverPlanning:
         self._tracks: list[Track] = []
         self._crossing_until: dict[int, float] = {}
         self._around_until: dict[int, float] = {}
+        self._yield_until: dict[int, float] = {}
+        self._stopped_since: float | None = None
 
     def reset(self) -> None:
         self.yielder.reset()
@@ -65,6 +70,8 @@ class MoverPlanning:
         self._tracks = []
         self._crossing_until = {}
         self._around_until = {}
+        self._yield_until = {}
+        self._stopped_since = None
 
     def view(
         self,
@@ -88,13 +95,27 @@ class MoverPlanning:
                 if c:
                     self._crossing_until[t.ident] = now + cfg.yielding.memory
             self._crossing_until = {k: v for k, v in self._crossing_until.items() if v >= now}
+            around = cfg.yielding.around_time
             if state is PlannerState.STOPPED:
-                self._around_until = {}  # no way round them: yield again
+                self._stopped_since = now if self._stopped_since is None else self._stopped_since
+            else:
+                self._stopped_since = None
+            if self._stopped_since is not None and now - self._stopped_since >= STOPPED_TIME:
+                # no way round them: yield to them for a while
+                self._yield_until.update({k: now + around for k in self._around_until})
+                self._around_until = {}
             self._around_until = {k: v for k, v in self._around_until.items() if v >= now}
-            self.crossing = np.array(
-                [t.ident in self._crossing_until and t.ident not in self._around_until
-                 for t in tracks]
-            )  # fmt: skip
+            self._yield_until = {k: v for k, v in self._yield_until.items() if v >= now}
+            hi = self.prediction.hi
+            paces = np.zeros(len(tracks), dtype=bool) if hi is None else np.isfinite(hi)
+            marks = []
+            for t, pacing in zip(tracks, paces, strict=True):
+                crosses = t.ident in self._crossing_until
+                if crosses and pacing and t.ident not in self._yield_until:
+                    # a person pacing to and fro across the way: go round where they walk
+                    self._around_until.setdefault(t.ident, now + around)
+                marks.append(crosses and t.ident not in self._around_until)
+            self.crossing = np.array(marks, dtype=bool)
         else:
             self.crossing = np.zeros(len(tracks), dtype=bool)
         skip = {t.ident for t, c in zip(tracks, self.crossing, strict=True) if c}
@@ -115,9 +136,11 @@ class MoverPlanning:
         speed_now: float,
         cruise: float,
         time: float,
+        position: FloatArray | None = None,
     ) -> YieldVerdict:
         """Whether to yield on ``path`` at arc length ``s`` [m], at forward speed
-        ``speed_now`` [m/s] with cruise speed ``cruise`` [m/s], at ``time`` [s]."""
+        ``speed_now`` [m/s] with cruise speed ``cruise`` [m/s], at ``time`` [s], the robot
+        at ``position`` ``(2,)`` [m]."""
         verdict = self.yielder.step(
             self.prediction, self.crossing, path, s, speed_now, cruise, time
         )

@@ -43,6 +43,10 @@ STOP_PREFERENCE = 0.05
 the mover's predicted discs than driving on (a tie: it drives on out of the way)."""
 
 
+REJOIN_DISTANCE = 1.5
+"""[m] A robot beside its path is taken to rejoin it over this much of the path."""
+
+
 class YieldConfig(Config):
     """When and how the robot yields to a crossing mover."""
 
@@ -62,7 +66,7 @@ class YieldConfig(Config):
         0.1, le=2.0, description="Wait this far out of the mover's predicted way [m]."
     )
     go_after: NonNegFloat = Field(
-        0.3, le=5.0, description="Go once no conflict has been predicted for this long [s]."
+        1.0, le=5.0, description="Go once no conflict has been predicted for this long [s]."
     )
     memory: NonNegFloat = Field(
         2.0,
@@ -181,6 +185,7 @@ class YieldToMovers:
         speed_now: float,
         cruise: float,
         time: float,
+        position: FloatArray | None = None,
     ) -> YieldVerdict:
         """This cycle's verdict.
 
@@ -192,6 +197,9 @@ class YieldToMovers:
             speed_now: Its forward speed [m/s].
             cruise: The cruise speed [m/s].
             time: The cycle's time [s].
+            position: ``(2,)`` the robot's position [m]: a robot beside its path (after
+                an avoidance) is checked where it is, rejoining the path over
+                :data:`REJOIN_DISTANCE` (default: on the path).
         """
         cfg = self.config
         idle = YieldVerdict(False, cruise)
@@ -203,6 +211,10 @@ class YieldToMovers:
         t, d = self.progress(speed_now, cruise)
         s = np.minimum(s_robot + d, path.length)
         points = path.point_at(s)
+        offset = np.zeros(2)
+        if position is not None:
+            offset = np.asarray(position, dtype=float)[:2] - points[0]
+            points = points + offset * np.clip(1.0 - d / REJOIN_DISTANCE, 0.0, 1.0)[:, None]
         keep = self.radius + cfg.clearance
         hit = sub.first_conflict(points, t, keep)
         if hit is None:
@@ -217,13 +229,15 @@ class YieldToMovers:
         self.clear_since = None
         # wait where no predicted disc of the mover reaches (by the standoff)
         ahead = np.arange(s_robot, s[i] + 1e-9, 0.05)
-        free = sub.swept_clearance(path.point_at(ahead)) >= keep + cfg.standoff
+        fade = np.clip(1.0 - (ahead - s_robot) / REJOIN_DISTANCE, 0.0, 1.0)[:, None]
+        free = sub.swept_clearance(path.point_at(ahead) + offset * fade) >= keep + cfg.standoff
         if not free[0]:
             # already in its way: stop as soon as it can or drive on out of it, whichever
             # keeps it farther from the mover's predicted discs
             v0 = max(speed_now, 0.0)
             s_brake = min(s_robot + v0 * v0 / (2.0 * max(self.braking, 1e-6)), path.length)
-            halt = np.broadcast_to(path.point_at(s_brake), points.shape)
+            lean = max(1.0 - (s_brake - s_robot) / REJOIN_DISTANCE, 0.0)
+            halt = np.broadcast_to(path.point_at(s_brake) + offset * lean, points.shape)
             c_halt = float(sub.clearance(halt, t).min())
             if c_halt > float(sub.clearance(points, t).min()) + STOP_PREFERENCE:
                 self._start(time)
