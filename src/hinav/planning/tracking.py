@@ -337,15 +337,18 @@ class MovingObstacleTracker:
                     if moving and old_scan is not None:
                         d_old = old_scan.distance(clusters[i])
                         moving = bool(np.mean(d_old > cfg.displacement) >= 0.5)
-                    if moving and cfg.travel_window > 0.0:
-                        since = [c for tt, c in trail if tt >= fit_from - 1e-9
-                                 and time - tt <= cfg.travel_window + 1e-9]  # fmt: skip
-                        away = np.asarray(since) - centroids[i]
-                        travel = float(np.max(np.hypot(away[:, 0], away[:, 1])))
-                        moving = travel > extent + cfg.displacement
                     moving_for = prev.moving_for + 1 if moving else 0
+                # moving consistently counts once it has also gone farther than its size
+                # (checked beside the count, so a fast person is not found later for it)
+                travelled = True
+                if cfg.travel_window > 0.0:
+                    since = [c for tt, c in trail if tt >= fit_from - 1e-9
+                             and time - tt <= cfg.travel_window + 1e-9]  # fmt: skip
+                    away = np.asarray(since) - centroids[i]
+                    travel = float(np.max(np.hypot(away[:, 0], away[:, 1])))
+                    travelled = travel > extent + cfg.displacement
                 moved_at = prev.moved_at
-                if prev.age + 1 >= cfg.min_age and moving_for >= cfg.min_age - 1:
+                if prev.age + 1 >= cfg.min_age and moving_for >= cfg.min_age - 1 and travelled:
                     moved_at = time
                 new_tracks.append(
                     Track(

@@ -14,9 +14,9 @@ its footprint radius plus ``clearance`` to a crossing mover's predicted disc
   by ``standoff``, slowing so it can stop there (reference speed ``sqrt(2 a d)`` for the
   distance ``d`` left, ``a`` half the braking limit), and waits.
 * When the predicted window is open (no conflict for ``go_after`` seconds) it goes.
-* A robot already in the mover's predicted way stops as soon as it can, or drives on
-  out of it, whichever keeps it farther from the mover's predicted discs (the safety
-  layer stays in charge of contact).
+* A robot already in the mover's predicted way drives on out of it when that keeps it
+  clear of the mover's predicted discs, else it stops as soon as it can (a stopped robot
+  is what a person expects to walk round; the safety layer stays in charge of contact).
 
 A mover is *crossing* when its velocity makes more than ``crossing_angle`` with the path
 where it is nearest; a mover walking along the path (towards the robot, or ahead of it)
@@ -39,8 +39,8 @@ from hinav.core.path import Path
 from hinav.planning.prediction import MoverPrediction
 
 STOP_PREFERENCE = 0.05
-"""[m] A robot in a mover's way stops only when that keeps it this much farther from
-the mover's predicted discs than driving on (a tie: it drives on out of the way)."""
+"""[m] A robot in a mover's way drives on out of it only when that never touches the
+mover's predicted discs and does not keep it this much closer to them than stopping."""
 
 
 REJOIN_DISTANCE = 1.5
@@ -239,7 +239,8 @@ class YieldToMovers:
             lean = max(1.0 - (s_brake - s_robot) / REJOIN_DISTANCE, 0.0)
             halt = np.broadcast_to(path.point_at(s_brake) + offset * lean, points.shape)
             c_halt = float(sub.clearance(halt, t).min())
-            if c_halt > float(sub.clearance(points, t).min()) + STOP_PREFERENCE:
+            c_go = float(sub.clearance(points, t).min())
+            if c_go <= 0.0 or c_halt > c_go + STOP_PREFERENCE:
                 self._start(time)
                 return YieldVerdict(True, 0.0, s_brake, float(t[i]), int(ids[m]))
             self.reset()
