@@ -22,7 +22,7 @@ paper's table beside our figures) and its figures, and ends with one
   rounding), for turning at kinks and ``standstill_s``;
 * ``crossing`` (:mod:`.crossing`): people crossing an aisle back and forth at walking
   speeds, reactive and oblivious, for yielding (``yield_s``); ``scene-2-walking`` and
-  ``aisle-walking`` (:mod:`.walking`): Scene II and the default aisle with their person
+  ``aisle-walking`` (:mod:`.aisle_walking`): Scene II and the default aisle with their person
   at 1.0-1.4 m/s.
 
 ``hinav bench all`` runs the group ``all`` (:data:`PAPER_SUITES`). Adding a suite: a new
@@ -42,6 +42,7 @@ from hinav.bench.suite import (
     world_rng,
 )
 from hinav.bench.suites import (  # the suites register themselves on import
+    aisle_walking,
     barn,
     corners,
     crossing,
@@ -52,7 +53,6 @@ from hinav.bench.suites import (  # the suites register themselves on import
     scene_2,
     smoke,
     soak,
-    walking,
 )
 from hinav.bench.suites.paper_planning import CorridorGrid, RandomRouteWorld, corridor_exists
 from hinav.bench.suites.scene_1 import GapScene, through_gap
@@ -160,6 +160,7 @@ __all__ = [
     "SmokeWorld",
     "Suite",
     "WorldGenerator",
+    "aisle_walking",
     "barn",
     "corners",
     "corridor_exists",
@@ -178,6 +179,5 @@ __all__ = [
     "suite_table",
     "through_gap",
     "trial_seed",
-    "walking",
     "world_rng",
 ]
