@@ -255,14 +255,29 @@ class MoverPrediction:
         """
         p = traj[:, 1:]  # (K, T, 3)
         times = time_offset + step * np.arange(1, p.shape[1] + 1)
-        c, sn = np.cos(p[..., 2]), np.sin(p[..., 2])
-        cx = p[..., 0, None] + c[..., None] * offsets[:, 0] - sn[..., None] * offsets[:, 1]
-        cy = p[..., 1, None] + sn[..., None] * offsets[:, 0] + c[..., None] * offsets[:, 1]
-        centres = np.stack([cx, cy], axis=-1)  # (K, T, C, 2)
-        tt = np.broadcast_to(times[None, :, None], centres.shape[:-1])
-        d = self.clearance(centres, tt).min(axis=-1) - circle_radius  # (K, T)
-        p0 = np.asarray(pose, dtype=float)[None, None, :2]
-        now = float(self.clearance(p0, np.array([[time_offset]]))[0, 0]) - circle_radius
+        c = self.positions(times)  # (T, M, 2), once for all rollouts
+        r = self.spread(times) + circle_radius  # (T, M)
+        p0 = np.asarray(pose, dtype=float)[:2]
+        reach = float(np.max(np.hypot(p[:, -1, 0] - p0[0], p[:, -1, 1] - p0[1])))
+        reach += float(np.max(np.hypot(offsets[:, 0], offsets[:, 1]))) if len(offsets) else 0.0
+        near = np.hypot(c[..., 0] - p0[0], c[..., 1] - p0[1]) - r  # (T, M)
+        keep_m = np.flatnonzero(np.min(near, axis=0) < reach + keep + 1e-9)
+        if not len(keep_m):  # no mover comes within the rollouts' reach
+            return clearance, t_hit
+        c, r = c[:, keep_m], r[:, keep_m]
+        if len(offsets) == 1 and not np.any(offsets):
+            cx, cy = p[..., 0, None], p[..., 1, None]  # (K, T, 1)
+        else:
+            co, sn = np.cos(p[..., 2]), np.sin(p[..., 2])
+            cx = p[..., 0, None] + co[..., None] * offsets[:, 0] - sn[..., None] * offsets[:, 1]
+            cy = p[..., 1, None] + sn[..., None] * offsets[:, 0] + co[..., None] * offsets[:, 1]
+        # (K, T, C, M): every covering circle against every mover at the state's time
+        dx = cx[..., None] - c[None, :, None, :, 0]
+        dy = cy[..., None] - c[None, :, None, :, 1]
+        d = (np.sqrt(dx * dx + dy * dy) - r[None, :, None, :]).min(axis=(2, 3))  # (K, T)
+        now_c = self.positions(np.array([time_offset]))[0, keep_m]
+        now_r = self.spread(np.array([time_offset]))[0, keep_m] + circle_radius
+        now = float(np.min(np.hypot(now_c[:, 0] - p0[0], now_c[:, 1] - p0[1]) - now_r))
         threshold = keep if now >= keep else max(now - 1e-3, 0.0)
         hit = d < threshold
         first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
