@@ -38,6 +38,10 @@ from hinav.config import Bool, Config, NonNegFloat, PosFloat
 from hinav.core.path import Path
 from hinav.planning.prediction import MoverPrediction
 
+ONCOMING_ANGLE = 1.0
+"""[rad] A mover walking towards the robot (against the path's direction) crosses the
+path only when its velocity makes more than this with it (else it is avoided)."""
+
 STOP_PREFERENCE = 0.05
 """[m] A robot in a mover's way drives on out of it only when that never touches the
 mover's predicted discs and does not keep it this much closer to them than stopping."""
@@ -123,7 +127,8 @@ class YieldVerdict:
 
 def crossing(prediction: MoverPrediction, path: Path, angle: float, min_speed: float) -> np.ndarray:
     """Which movers ``(M,)`` cross ``path``: faster than ``min_speed`` [m/s], their
-    velocity more than ``angle`` [rad] off the path's direction where they are nearest."""
+    velocity more than ``angle`` [rad] off the path's direction where they are nearest
+    (more than :data:`ONCOMING_ANGLE` for one walking against it, towards the robot)."""
     out = np.zeros(len(prediction), dtype=bool)
     for i, (c, v) in enumerate(zip(prediction.centers, prediction.velocities, strict=True)):
         speed = float(np.hypot(v[0], v[1]))
@@ -131,8 +136,11 @@ def crossing(prediction: MoverPrediction, path: Path, angle: float, min_speed: f
             continue
         s = path.project(c).s
         heading = float(path.heading_at(s))
-        cos = abs(math.cos(heading) * v[0] + math.sin(heading) * v[1]) / speed
-        out[i] = cos < math.cos(angle)
+        along = (math.cos(heading) * v[0] + math.sin(heading) * v[1]) / speed
+        # one walking at the robot crosses only when it comes more from the side: the robot
+        # passes beside a person coming its way, it does not wait in front of them
+        limit = angle if along >= 0.0 else max(angle, ONCOMING_ANGLE)
+        out[i] = abs(along) < math.cos(limit)
     return out
 
 
