@@ -253,9 +253,10 @@ class HierarchicalPlanner:
             ref = self._global_ref(speed=0.0)
         else:
             ref = self._global_ref()
-        if verdict is not None and verdict.yielding:
-            ref = replace(ref, speed=min(ref.speed, verdict.speed))
         yielding = verdict is not None and verdict.yielding
+        if yielding:
+            assert verdict is not None
+            ref = replace(ref, speed=min(ref.speed, verdict.speed))
         info["planner_state"] = "yield" if yielding else state.label
         info["replans"] = mem.replans
         info["crossing_movers"] = int(np.count_nonzero(self.people.crossing))
@@ -263,7 +264,6 @@ class HierarchicalPlanner:
             tr["movers"] = self.people.trace()
             if verdict is not None:
                 tr["yield"] = verdict.trace()
-        if tr is not None:
             tr["subgoal"] = None if mem.subgoal is None else mem.subgoal.tolist()
             tr["mode"] = str(state.mode)
             tr["stopped"] = state.stops
@@ -300,10 +300,16 @@ class HierarchicalPlanner:
             self._followed(), s, float(obs.velocity[0]), self.speed, obs.time, obs.pose[:2]
         )
         if verdict.yielding:  # waiting for a mover is not standing on a dead path
-            pose = np.asarray(obs.pose, dtype=float).copy()
-            mem.still_since = mem.moved_since = obs.time
-            mem.anchor, mem.drive_anchor, mem.turned = pose, pose.copy(), 0.0
+            self._restart_progress(obs)
         return verdict
+
+    def _restart_progress(self, obs: Observation) -> None:
+        """Progress (the stall and standing timers) is judged afresh from now."""
+        mem = self.memory
+        mem.still_since = mem.moved_since = obs.time
+        mem.drive_anchor = np.asarray(obs.pose, dtype=float).copy()
+        mem.turned = 0.0
+        mem.anchor = np.asarray(obs.pose, dtype=float).copy()
 
     # ------------------------------------------------------------------ pieces
     def _risk(self, s: float, view: ObstacleView, threshold: float) -> Risk:
@@ -482,10 +488,7 @@ class HierarchicalPlanner:
         if mem.state.mode is Mode.NOMINAL:
             mem.avoid_since = obs.time
         mem.failed_in_a_row = 0
-        mem.still_since = mem.moved_since = obs.time
-        mem.drive_anchor = np.asarray(obs.pose, dtype=float).copy()
-        mem.turned = 0.0
-        mem.anchor = np.asarray(obs.pose, dtype=float).copy()
+        self._restart_progress(obs)
         mem.version += 1
 
     def standing(self, obs: Observation) -> float:

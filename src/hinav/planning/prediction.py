@@ -179,16 +179,9 @@ class MoverPrediction:
         """Distance [m] from still points ``(..., 2)`` to every disc a mover is predicted
         to fill within the horizon (``step`` [s] apart): where a mover will be."""
         p = np.asarray(points, dtype=float)
-        if not len(self):
-            return np.full(p.shape[:-1], np.inf)
         ts = np.arange(0.0, self.horizon + 1e-9, step)
-        c = self.positions(ts)  # (T, M, 2)
-        r = self.spread(ts)  # (T, M)
-        flat = p.reshape(-1, 2)
-        d = np.hypot(
-            flat[:, None, None, 0] - c[None, :, :, 0], flat[:, None, None, 1] - c[None, :, :, 1]
-        )
-        return np.asarray((d - r[None]).min(axis=(1, 2)).reshape(p.shape[:-1]))
+        pts = np.broadcast_to(p[..., None, :], (*p.shape[:-1], len(ts), 2))
+        return np.asarray(self.clearance(pts, ts).min(axis=-1))
 
     def clearance_between(
         self, points: FloatArray, start: FloatArray, stop: FloatArray, step: float = 0.25

@@ -218,11 +218,11 @@ class YieldToMovers:
         ids = np.flatnonzero(movers)
         t, d = self.progress(speed_now, cruise)
         s = np.minimum(s_robot + d, path.length)
-        points = path.point_at(s)
+        on_path = path.point_at(s)
         offset = np.zeros(2)
         if position is not None:
-            offset = np.asarray(position, dtype=float)[:2] - points[0]
-            points = points + offset * np.clip(1.0 - d / REJOIN_DISTANCE, 0.0, 1.0)[:, None]
+            offset = np.asarray(position, dtype=float)[:2] - on_path[0]
+        points = _beside(on_path, d, offset)
         keep = self.radius + cfg.clearance
         hit = sub.first_conflict(points, t, keep)
         if hit is None:
@@ -237,15 +237,17 @@ class YieldToMovers:
         self.clear_since = None
         # wait where no predicted disc of the mover reaches (by the standoff)
         ahead = np.arange(s_robot, s[i] + 1e-9, 0.05)
-        fade = np.clip(1.0 - (ahead - s_robot) / REJOIN_DISTANCE, 0.0, 1.0)[:, None]
-        free = sub.swept_clearance(path.point_at(ahead) + offset * fade) >= keep + cfg.standoff
+        waits = _beside(path.point_at(ahead), ahead - s_robot, offset)
+        free = sub.swept_clearance(waits) >= keep + cfg.standoff
         if not free[0]:
             # already in its way: stop as soon as it can or drive on out of it, whichever
             # keeps it farther from the mover's predicted discs
             v0 = max(speed_now, 0.0)
             s_brake = min(s_robot + v0 * v0 / (2.0 * max(self.braking, 1e-6)), path.length)
-            lean = max(1.0 - (s_brake - s_robot) / REJOIN_DISTANCE, 0.0)
-            halt = np.broadcast_to(path.point_at(s_brake) + offset * lean, points.shape)
+            at = np.array([s_brake])
+            halt = np.broadcast_to(
+                _beside(path.point_at(at), at - s_robot, offset)[0], points.shape
+            )
             c_halt = float(sub.clearance(halt, t).min())
             c_go = float(sub.clearance(points, t).min())
             if c_go <= 0.0 or c_halt > c_go + STOP_PREFERENCE:
@@ -265,6 +267,14 @@ class YieldToMovers:
         self.active = True
         if self.since is None:
             self.since = time
+
+
+def _beside(points: FloatArray, along: FloatArray, offset: FloatArray) -> FloatArray:
+    """Where the robot is taken to be at path ``points`` ``(N, 2)`` [m] ``along``
+    ``(N,)`` [m] ahead of it: shifted by its ``offset`` ``(2,)`` [m] from the path now,
+    fading out over :data:`REJOIN_DISTANCE`."""
+    fade = np.clip(1.0 - along / REJOIN_DISTANCE, 0.0, 1.0)
+    return np.asarray(points + offset * fade[:, None])
 
 
 __all__ = ["YieldConfig", "YieldToMovers", "YieldVerdict", "crossing"]
