@@ -69,7 +69,7 @@ def anisotropy(cos_phi: FloatArray, weight_behind: float) -> FloatArray:
     Args:
         cos_phi: ``(...)`` cosine of the angle between the walking direction and the
             direction to the other body [-].
-        weight_behind: ``lambda`` in [0, 1] [-].
+        weight_behind: ``lambda``, between 0 and 1 [-].
     """
     return np.asarray(weight_behind + (1.0 - weight_behind) * 0.5 * (1.0 + cos_phi))
 
