@@ -15,6 +15,7 @@ from hinav.core.models import Footprint, Robot, RobotLimits, Unicycle
 from hinav.planning import backend
 from hinav.planning.dwa import DWAConfig, DWAPlanner
 from hinav.planning.perception import ClearanceField, ObstacleView
+from hinav.planning.prediction import MoverPrediction
 
 pytest.importorskip("numba")
 
@@ -200,3 +201,53 @@ def test_warm_up_compiles_when_switched_on() -> None:
     assert backend.warm_up() is True
     with backend.use_compiled(False):
         assert backend.warm_up() is False
+
+
+def _prediction(rng: np.random.Generator, movers: int) -> MoverPrediction:
+    """Movers near the origin; some pace between two ends, some turn once, some walk on."""
+    lo = np.where(rng.random(movers) < 0.5, rng.uniform(-2.0, -0.1, movers), -np.inf)
+    hi = np.where(rng.random(movers) < 0.7, rng.uniform(0.1, 2.0, movers), np.inf)
+    return MoverPrediction(
+        float(rng.uniform(0.0, 5.0)),
+        rng.uniform(-3.0, 3.0, (movers, 2)),
+        rng.uniform(-1.5, 1.5, (movers, 2)),
+        rng.uniform(0.1, 0.4, movers),
+        float(rng.uniform(0.0, 0.3)),
+        float(rng.uniform(1.0, 5.0)),
+        lo,
+        hi,
+    )
+
+
+@pytest.mark.parametrize("footprint", [Footprint.circle(0.15), Footprint.rectangle(0.5, 0.3)])
+def test_mover_fold_compiled_matches_numpy(footprint: Footprint) -> None:
+    rng = np.random.default_rng(11)
+    planner = _planner(rng, footprint)
+    offsets, radius = planner._offsets, planner.circle_radius
+    for trial in range(40):
+        movers = _prediction(rng, int(rng.integers(1, 5)))
+        if trial % 4 == 0:  # nobody turns: the constant-velocity form
+            movers = MoverPrediction(
+                movers.time, movers.centers, movers.velocities, movers.radii, 0.1, 4.0
+            )
+        pose = np.array([*rng.uniform(-1.0, 1.0, 2), rng.uniform(-3.0, 3.0)])
+        controls = np.stack([rng.uniform(0.0, 0.5, 40), rng.uniform(-1.0, 1.0, 40)], axis=1)
+        traj = planner.robot.model.rollout_constant(pose, controls, 0.2, 25)
+        clearance = rng.uniform(0.0, 2.0, 40)
+        t_hit = np.where(rng.random(40) < 0.3, rng.uniform(0.0, 5.0, 40), np.inf)
+        args = (pose, traj, offsets, radius, float(rng.uniform(0.0, 3.0)), 0.2, 0.1)
+        with backend.use_compiled(False):
+            expected = movers.fold_into_rollouts(*args, clearance, t_hit)
+        with backend.use_compiled(True):
+            got = movers.fold_into_rollouts(*args, clearance, t_hit)
+        np.testing.assert_array_equal(got[0], expected[0])  # the same floats
+        np.testing.assert_array_equal(got[1], expected[1])
+        at = np.linspace(-1.0, 6.0, 29)
+        kernels = backend.kernels()
+        assert kernels is not None
+        centres, radii = kernels.mover_discs(
+            at, movers.centers, movers.velocities, movers.radii, movers.growth,
+            movers.horizon, movers._pacing_matrix, 0.0,
+        )  # fmt: skip
+        np.testing.assert_array_equal(centres, movers.positions(at))
+        np.testing.assert_array_equal(radii, movers.spread(at))

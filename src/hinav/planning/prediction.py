@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,7 @@ from pydantic import Field
 from hinav._types import FloatArray
 from hinav.config import Config, NonNegFloat, PosFloat
 from hinav.interfaces.movers import MovingTrack
+from hinav.planning import backend
 
 
 class PredictionConfig(Config):
@@ -138,20 +140,43 @@ class MoverPrediction:
     def __len__(self) -> int:
         return len(self.radii)
 
-    def positions(self, dt: FloatArray | float) -> FloatArray:
-        """Predicted centres ``(*dt.shape, M, 2)`` [m] at ``dt`` [s] after :attr:`time`."""
-        t = np.clip(np.asarray(dt, dtype=float), 0.0, self.horizon)[..., None, None]
+    @cached_property
+    def _pacing_terms(self) -> tuple[np.ndarray, ...] | None:
+        """What :meth:`positions` reads per mover, fixed for the prediction: speed [m/s],
+        direction of travel, whether it turns ahead and paces, the ends ``lo``, ``hi``
+        [m] along its travel and their span [m]; ``None`` when no mover turns."""
         if self.lo is None or self.hi is None or not np.any(np.isfinite(self.hi)):
-            return np.asarray(self.centers + t * self.velocities)
-        # along the direction of travel, pacing movers turn at the ends of their stretch
+            return None
         speed = np.hypot(self.velocities[:, 0], self.velocities[:, 1])
         axis = self.velocities / np.maximum(speed, 1e-12)[:, None]
-        travel = t[..., 0] * speed  # (..., M)
         turns = np.isfinite(self.hi)  # it turns ahead: at hi, and again at lo if seen
         paces = turns & np.isfinite(self.lo)
         hi = np.where(turns, self.hi, 0.0)
         lo = np.where(paces, self.lo, hi - 1.0)
-        span = hi - lo
+        return speed, axis, turns, paces, hi, lo, hi - lo
+
+    @cached_property
+    def _pacing_matrix(self) -> FloatArray:
+        """:attr:`_pacing_terms` as the compiled kernels read them: ``(7, M)`` speed, the
+        direction of travel's x and y, turns, paces, hi and lo; ``(0, M)`` when no mover
+        turns."""
+        terms = self._pacing_terms
+        if terms is None:
+            return np.zeros((0, len(self)))
+        speed, axis, turns, paces, hi, lo, _ = terms
+        return np.ascontiguousarray(
+            np.vstack([speed, axis[:, 0], axis[:, 1], turns, paces, hi, lo])
+        )
+
+    def positions(self, dt: FloatArray | float) -> FloatArray:
+        """Predicted centres ``(*dt.shape, M, 2)`` [m] at ``dt`` [s] after :attr:`time`."""
+        t = np.clip(np.asarray(dt, dtype=float), 0.0, self.horizon)[..., None, None]
+        terms = self._pacing_terms
+        if terms is None:
+            return np.asarray(self.centers + t * self.velocities)
+        # along the direction of travel, pacing movers turn at the ends of their stretch
+        speed, axis, turns, paces, hi, lo, span = terms
+        travel = t[..., 0] * speed  # (..., M)
         phase = np.mod(travel - lo, 2.0 * span)
         reflected = lo + np.where(phase <= span, phase, 2.0 * span - phase)
         back = np.where(travel <= hi, travel, 2.0 * hi - travel)  # turns once, walks back
@@ -248,34 +273,56 @@ class MoverPrediction:
         """
         p = traj[:, 1:]  # (K, T, 3)
         times = time_offset + step * np.arange(1, p.shape[1] + 1)
-        c = self.positions(times)  # (T, M, 2), once for all rollouts
-        r = self.spread(times) + circle_radius  # (T, M)
+        # the states' times and, last, the start's: once for all rollouts
+        at = np.append(times, time_offset)
         p0 = np.asarray(pose, dtype=float)[:2]
-        reach = float(np.max(np.hypot(p[:, -1, 0] - p0[0], p[:, -1, 1] - p0[1])))
-        reach += float(np.max(np.hypot(offsets[:, 0], offsets[:, 1]))) if len(offsets) else 0.0
-        near = np.hypot(c[..., 0] - p0[0], c[..., 1] - p0[1]) - r  # (T, M)
-        keep_m = np.flatnonzero(np.min(near, axis=0) < reach + keep + 1e-9)
-        if not len(keep_m):  # no mover comes within the rollouts' reach
-            return clearance, t_hit
-        c, r = c[:, keep_m], r[:, keep_m]
-        if len(offsets) == 1 and not np.any(offsets):
-            cx, cy = p[..., 0, None], p[..., 1, None]  # (K, T, 1)
-        else:
+        single = len(offsets) == 1 and offsets[0, 0] == 0.0 and offsets[0, 1] == 0.0
+        if not single:
             co, sn = np.cos(p[..., 2]), np.sin(p[..., 2])
-            cx = p[..., 0, None] + co[..., None] * offsets[:, 0] - sn[..., None] * offsets[:, 1]
-            cy = p[..., 1, None] + sn[..., None] * offsets[:, 0] + co[..., None] * offsets[:, 1]
-        # (K, T, C, M): every covering circle against every mover at the state's time
-        dx = cx[..., None] - c[None, :, None, :, 0]
-        dy = cy[..., None] - c[None, :, None, :, 1]
-        d = (np.sqrt(dx * dx + dy * dy) - r[None, :, None, :]).min(axis=(2, 3))  # (K, T)
-        now_c = self.positions(np.array([time_offset]))[0, keep_m]
-        now_r = self.spread(np.array([time_offset]))[0, keep_m] + circle_radius
-        now = float(np.min(np.hypot(now_c[:, 0] - p0[0], now_c[:, 1] - p0[1]) - now_r))
-        threshold = keep if now >= keep else max(now - 1e-3, 0.0)
-        hit = d < threshold
-        first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+        offset_reach = (
+            float(np.max(np.hypot(offsets[:, 0], offsets[:, 1]))) if len(offsets) else 0.0
+        )
+        kernels = backend.kernels()
+        if kernels is not None:
+            c_all, r_all = kernels.mover_discs(
+                at, self.centers, self.velocities, self.radii, float(self.growth),
+                float(self.horizon), self._pacing_matrix, float(circle_radius),
+            )  # fmt: skip
+            no_turn = np.empty((0, 0))
+            near, d_min, first = kernels.mover_fold(
+                traj, offsets, no_turn if single else co, no_turn if single else sn,
+                c_all, r_all, float(p0[0]), float(p0[1]), offset_reach, float(keep),
+            )  # fmt: skip
+            if not near:
+                return clearance, t_hit
+        else:
+            c_all = self.positions(at)  # (T + 1, M, 2)
+            r_all = self.spread(at) + circle_radius  # (T + 1, M)
+            c, r = c_all[:-1], r_all[:-1]
+            reach = float(np.max(np.hypot(p[:, -1, 0] - p0[0], p[:, -1, 1] - p0[1])))
+            reach += offset_reach
+            near_m = np.hypot(c[..., 0] - p0[0], c[..., 1] - p0[1]) - r  # (T, M)
+            keep_m = np.flatnonzero(np.min(near_m, axis=0) < reach + keep + 1e-9)
+            if not len(keep_m):  # no mover comes within the rollouts' reach
+                return clearance, t_hit
+            c, r = c[:, keep_m], r[:, keep_m]
+            now_c, now_r = c_all[-1, keep_m], r_all[-1, keep_m]
+            now = float(np.min(np.hypot(now_c[:, 0] - p0[0], now_c[:, 1] - p0[1]) - now_r))
+            threshold = keep if now >= keep else max(now - 1e-3, 0.0)
+            if single:
+                cx, cy = p[..., 0, None], p[..., 1, None]  # (K, T, 1)
+            else:
+                cx = p[..., 0, None] + co[..., None] * offsets[:, 0] - sn[..., None] * offsets[:, 1]
+                cy = p[..., 1, None] + sn[..., None] * offsets[:, 0] + co[..., None] * offsets[:, 1]
+            # (K, T, C, M): every covering circle against every mover at the state's time
+            dx = cx[..., None] - c[None, :, None, :, 0]
+            dy = cy[..., None] - c[None, :, None, :, 1]
+            d = (np.sqrt(dx * dx + dy * dy) - r[None, :, None, :]).min(axis=(2, 3))  # (K, T)
+            hit = d < threshold
+            first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+            d_min = d.min(axis=1)
         t_mover = np.where(first >= 0, (first + 1) * step, np.inf)
-        return np.minimum(clearance, d.min(axis=1)), np.minimum(t_hit, t_mover)
+        return np.minimum(clearance, d_min), np.minimum(t_hit, t_mover)
 
     def trace(self) -> dict[str, Any]:
         """The decision trace's record: centres, velocities and radii now."""
