@@ -33,6 +33,7 @@ hits slide along a wall as the robot moves, but the surfaces are still where the
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
@@ -159,6 +160,18 @@ def cluster(points: FloatArray, distance: float, wrap: bool = True) -> np.ndarra
     return labels
 
 
+def _recent(trail: list[tuple[float, FloatArray]], time: float, within: float) -> int:
+    """The first index of the time-ordered ``trail`` whose entries are at most ``within``
+    [s] before ``time`` [s] (``time - t <= within``): the entries kept form a suffix, as
+    ``time - t`` never grows along the trail."""
+    return bisect_left(trail, True, key=lambda e: time - e[0] <= within)
+
+
+def _since(trail: list[tuple[float, FloatArray]], start: int, since: float) -> int:
+    """The first index from ``start`` of the time-ordered ``trail`` with ``t >= since``."""
+    return bisect_left(trail, True, lo=start, key=lambda e: e[0] >= since)
+
+
 def _fitted_velocity(
     trail: list[tuple[float, FloatArray]], time: float, since: float, window: float
 ) -> FloatArray | None:
@@ -171,7 +184,7 @@ def _fitted_velocity(
     """
     if window <= 0.0:
         return None
-    recent = [(t, c) for t, c in trail if t >= since and time - t <= window + 1e-9]
+    recent = trail[_since(trail, _recent(trail, time, window + 1e-9), since) :]
     if len(recent) < 3:
         return None
     ts = np.array([t for t, _ in recent])
@@ -322,7 +335,7 @@ class MovingObstacleTracker:
                 )  # two clusters merged, or one split: the centroid jumps as the size does
                 jumped = resized or float(np.hypot(*measured)) > cfg.max_speed
                 keep = max(cfg.trail, cfg.memory)
-                trail = [(tt, c) for tt, c in prev.trail if time - tt <= keep]
+                trail = prev.trail[_recent(prev.trail, time, keep) :]
                 trail.append((time, centroids[i]))
                 fit_from = time if jumped else prev.fit_from
                 if jumped:  # merged with or split from another cluster: not a measurement
@@ -342,8 +355,8 @@ class MovingObstacleTracker:
                 # (checked beside the count, so a fast person is not found later for it)
                 travelled = True
                 if cfg.travel_window > 0.0:
-                    since = [c for tt, c in trail if tt >= fit_from - 1e-9
-                             and time - tt <= cfg.travel_window + 1e-9]  # fmt: skip
+                    start = _recent(trail, time, cfg.travel_window + 1e-9)
+                    since = [c for _, c in trail[_since(trail, start, fit_from - 1e-9) :]]
                     away = np.asarray(since) - centroids[i]
                     travel = float(np.max(np.hypot(away[:, 0], away[:, 1])))
                     travelled = travel > extent + cfg.displacement
