@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path as FsPath
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -27,6 +27,10 @@ from hinav.errors import (
     InputError,
 )
 from hinav.io.outputs import writable_dir, writable_file
+
+if TYPE_CHECKING:
+    from hinav.sim.observe import CycleObserver
+    from hinav.viz.live import LiveStream
 
 
 @app.command()
@@ -65,6 +69,38 @@ def run(
     fps: Annotated[
         float, typer.Option(min=0.1, help="Animation frames per second of simulation time.")
     ] = 5.0,
+    live: Annotated[
+        bool,
+        typer.Option(
+            help="Stream the episode to Foxglove as it runs (open the connection "
+            "ws://127.0.0.1:8765 there; needs hinav[live])."
+        ),
+    ] = False,
+    live_address: Annotated[
+        str | None,
+        typer.Option(
+            metavar="HOST:PORT",
+            help="Where --live listens (default 127.0.0.1:8765, the loopback; port 0: any "
+            "free one).",
+        ),
+    ] = None,
+    speed: Annotated[
+        float | None,
+        typer.Option(
+            min=0.0,
+            help="With --live: simulated seconds per wall-clock second (default 1, real "
+            "time; 0: as fast as possible).",
+        ),
+    ] = None,
+    live_wait: Annotated[
+        float | None,
+        typer.Option(
+            min=0.0,
+            metavar="SECONDS",
+            help="With --live: wait up to this long for a viewer to subscribe before the "
+            "episode starts (default 0).",
+        ),
+    ] = None,
 ) -> None:
     """Run one episode; write metrics.json, log.npz/log.csv, timing.npz and trajectory.png."""
     from hinav.scenario.spec import load_scenario
@@ -75,7 +111,11 @@ def run(
         _require("rosbags", "bag", "--bag")
     if animate:
         _require("imageio", "animate", "--animate")
+    if live:
+        _require("foxglove", "live", "--live")
+        _require("rosbags", "live", "--live")
     try:
+        _check_live_options(live, live_address=live_address, speed=speed, live_wait=live_wait)
         if nav2_params is not None:
             from hinav.scenario.nav2 import load_scenario_with_nav2
 
@@ -96,7 +136,15 @@ def run(
                 known = " or ".join(SUBGOALS.names())
                 raise InputError(f"must be {known}, not {subgoal!r}", field="--subgoal")
             planner_params = {"subgoal": subgoal}
-        with _episode_progress(scn.spec.sim.max_time, enabled=not quiet) as on_cycle:
+        with ExitStack() as stack:
+            observers = []
+            if live:
+                observers = _live_observers(
+                    stack, address=live_address, speed=speed, wait=live_wait, quiet=quiet
+                )
+            on_cycle = stack.enter_context(
+                _episode_progress(scn.spec.sim.max_time, enabled=not quiet)
+            )
             result = run_episode(
                 scn,
                 planner=planner,
@@ -105,6 +153,7 @@ def run(
                 trace=trace,
                 planner_params=planner_params,
                 on_cycle=on_cycle,
+                observers=observers,
             )
     except InputError as exc:
         _fail_input(_as_option(exc, planner=planner, controller=controller, subgoal=subgoal))
@@ -198,6 +247,48 @@ def run(
     style = "green" if result.success else "red"
     console.print(f"[{style}]{result.status}[/] in {result.metrics['time_s']:.1f} s")
     raise typer.Exit(EXIT_OK if result.success else EXIT_FAILED)
+
+
+def _check_live_options(
+    live: bool, *, live_address: str | None, speed: float | None, live_wait: float | None
+) -> None:
+    """The options that only ``--live`` reads are an error without it."""
+    given = {"--live-address": live_address, "--speed": speed, "--live-wait": live_wait}
+    for option, value in given.items():
+        if value is not None and not live:
+            raise InputError("applies with --live only", field=option)
+
+
+def _live_observers(
+    stack: ExitStack, *, address: str | None, speed: float | None, wait: float | None, quiet: bool
+) -> list[CycleObserver]:
+    """The observers of ``--live``: the pacer (unless ``--speed 0``), then the stream,
+    whose server ``stack`` stops on the way out (Ctrl-C included)."""
+    from hinav.sim.observe import RealTimePacer
+    from hinav.viz.live import DEFAULT_HOST, DEFAULT_PORT, LiveStream, parse_address
+
+    host, port = (DEFAULT_HOST, DEFAULT_PORT) if address is None else parse_address(address)
+    stream = stack.enter_context(LiveStream(host, port, wait_for_viewer=wait or 0.0))
+    if not quiet:
+        stack.callback(_print_live_summary, stream)
+    pace = 1.0 if speed is None else speed
+    err_console.print(
+        f"live: serving {stream.summary.url} (in Foxglove: Open connection, Foxglove "
+        f"WebSocket); {'as fast as possible' if pace == 0 else f'{pace:g} x real time'}",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
+    return [RealTimePacer(pace), stream] if pace > 0 else [stream]
+
+
+def _print_live_summary(stream: LiveStream) -> None:
+    s = stream.summary
+    err_console.print(
+        f"live: {s.cycles} cycles streamed to {s.url}, {s.publish_ms_mean:.2f} ms per cycle",
+        markup=False,
+        highlight=False,
+    )
 
 
 def _as_option(

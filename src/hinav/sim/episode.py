@@ -11,8 +11,9 @@ rest and the episode ends with the fault's status (``sensor_fault``, ...).
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from hinav.scenario.spec import Scenario
 from hinav.scenario.stack import build_navigator, chosen_names, resolve_global_path
 from hinav.sim.log import EpisodeLog, LogRecorder
 from hinav.sim.metrics import episode_metrics
+from hinav.sim.observe import CycleFrame, CycleObserver
 from hinav.sim.simulator import Simulator, Status
 
 FAULT_STOP_TIMEOUT = 15.0
@@ -73,6 +75,7 @@ def run_episode(
     seed: int | None = None,
     trace: bool = False,
     on_cycle: Callable[[float], None] | None = None,
+    observers: Sequence[CycleObserver] = (),
 ) -> EpisodeResult:
     """Simulate ``scenario`` with the named stack until it ends.
 
@@ -85,6 +88,8 @@ def run_episode(
         seed: Random seed (default: the scenario's ``seed``).
         trace: Record the per-cycle decision trace.
         on_cycle: Called with the simulation time after every cycle (progress bars).
+        observers: Shown every cycle once it is logged, in order (a live viewer, a
+            pacer: :mod:`hinav.sim.observe`); they do not change the episode.
     """
     seed = scenario.spec.seed if seed is None else int(seed)
     if not 0 <= seed <= MAX_SEED:  # numpy's SeedSequence takes non-negative integers only
@@ -102,6 +107,10 @@ def run_episode(
     )
     sim = Simulator(scenario)
     obs, _ = sim.reset(seed=seed)
+    # the planner traces when asked to or when an observer shows what only the trace has
+    plan_trace = trace or any(o.wants_trace for o in observers)
+    for observer in observers:
+        observer.on_start(scenario, global_path)
     recorder = LogRecorder()
     ref_proj = ProjectionTracker()
     global_proj = ProjectionTracker()
@@ -115,10 +124,11 @@ def run_episode(
         if faults.tracker_failures(obs.time) and fail_next is not None:
             fail_next(1)  # an injected MPC failure or deadline miss, through the tracker's hook
         t0 = _time.perf_counter()
-        cycle = nav.step(obs, trace=trace)
+        cycle = nav.step(obs, trace=plan_trace)
         control_ms = 1e3 * (_time.perf_counter() - t0)
         ref = cycle.reference
-        if ref.kind == "local" and ref.version != last_version:
+        new_local = ref.kind == "local" and ref.version != last_version
+        if new_local:
             local_paths.append((obs.time, ref.path.points.copy()))
         last_version = ref.version
         row = _row(
@@ -137,6 +147,12 @@ def run_episode(
             if cycle.tracker.prediction is not None:
                 entry["prediction"] = cycle.tracker.prediction.tolist()
             traces.append(entry)
+        if observers:
+            frame = CycleFrame(
+                row=MappingProxyType(row), observation=obs, cycle=cycle, new_local_path=new_local
+            )
+            for observer in observers:
+                observer.on_cycle(frame)
         sim.set_yielding(cycle.info.get("planner_state") == "yield")
         if sim.status is not Status.RUNNING:
             break  # yielded for longer than sim.progress.max_yield

@@ -145,6 +145,8 @@ class RosMessages:
         color: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 1.0),
         points: FloatArray | None = None,
         frame_locked: bool = False,
+        text: str = "",
+        delete: bool = False,
     ) -> Any:
         T = self.T
         pts = []
@@ -156,7 +158,7 @@ class RosMessages:
             "ns": ns,
             "id": ident,
             "type": kind,
-            "action": 0,
+            "action": DELETE if delete else ADD,
             "pose": self.pose(*pose),
             "scale": self.vec3(*scale),
             "color": T["std_msgs/msg/ColorRGBA"](r=color[0], g=color[1], b=color[2], a=color[3]),
@@ -164,7 +166,7 @@ class RosMessages:
             "frame_locked": frame_locked,
             "points": pts,
             "colors": [],
-            "text": "",
+            "text": text,
             "mesh_resource": "",
             "mesh_use_embedded_materials": False,
         }
@@ -185,8 +187,14 @@ class RosMessages:
         return self.T["visualization_msgs/msg/MarkerArray"](markers=markers)
 
 
+ADD = 0
+DELETE = 2
+"""Marker actions."""
+SPHERE = 2
 CYLINDER = 3
 LINE_STRIP = 4
+SPHERE_LIST = 7
+TEXT_VIEW_FACING = 9
 
 
 def _closed(points: FloatArray) -> FloatArray:
@@ -295,6 +303,45 @@ def people_markers(
     return out
 
 
+def navigation_markers(
+    m: RosMessages,
+    t: float,
+    candidates: FloatArray | None,
+    subgoal: FloatArray | None,
+    status: str,
+) -> list[Any]:
+    """The planner's view at time ``t`` [s]: the sub-goal candidates ``(K, 2)`` [m] of its
+    last replan (grey), the sub-goal chosen ``(2,)`` [m] (green) and ``status`` as text
+    floating over the robot (``base_link``); a part that is ``None`` is deleted."""
+    out: list[Any] = []
+    grey = (0.6, 0.6, 0.6, 0.8)
+    if candidates is not None and len(candidates):
+        out.append(
+            m.marker(
+                t, "subgoal_candidates", 0, SPHERE_LIST, points=candidates,
+                scale=(0.08, 0.08, 0.08), color=grey,
+            )
+        )  # fmt: skip
+    else:
+        out.append(m.marker(t, "subgoal_candidates", 0, SPHERE_LIST, delete=True))
+    if subgoal is not None:
+        out.append(
+            m.marker(
+                t, "subgoal", 0, SPHERE, pose=(float(subgoal[0]), float(subgoal[1]), 0.0),
+                scale=(0.2, 0.2, 0.2), color=(0.1, 0.8, 0.2, 1.0),
+            )
+        )  # fmt: skip
+    else:
+        out.append(m.marker(t, "subgoal", 0, SPHERE, delete=True))
+    out.append(
+        m.marker(
+            t, "status", 0, TEXT_VIEW_FACING, frame=BASE_FRAME, pose=(0.0, 0.0, 1.0),
+            scale=(0.0, 0.0, 0.25), color=(1.0, 1.0, 1.0, 1.0), frame_locked=True, text=status,
+        )
+    )  # fmt: skip
+    return out
+
+
 # ============================================================================ topics
 
 
@@ -386,6 +433,7 @@ __all__ = [
     "latched_messages",
     "moving_markers",
     "nanoseconds",
+    "navigation_markers",
     "people_markers",
     "static_markers",
 ]
