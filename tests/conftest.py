@@ -36,6 +36,8 @@ LOOP: tuple[str, ...] = (
     "tests/ros2/test_core.py::test_navigator_core_drives_the_sim_robot_to_the_goal",
     "tests/viz/test_animate.py",
     "tests/viz/test_bag.py",
+    "tests/viz/test_live.py::test_a_client_receives_odom_and_scan_that_decode_to_the_episode",
+    "tests/viz/test_live.py::test_the_log_is_the_same_with_and_without_live",
 )
 """Node-id prefixes (relative to the repository root) of the closed-loop tier."""
 

@@ -57,6 +57,8 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
 """Foxglove's default WebSocket port."""
 ADDRESS_OPTION = "--live-address"
+SUBSCRIBE_SETTLE = 0.3
+"""[s] waited after a viewer's first subscription (its panels subscribe one by one)."""
 
 TOPIC_TYPES: dict[str, str] = {
     "/tf_static": "tf2_msgs/msg/TFMessage",
@@ -232,6 +234,8 @@ class LiveStream:
         deadline = time.monotonic() + self.wait_for_viewer
         while self._subscriptions.count == 0 and time.monotonic() < deadline:
             time.sleep(0.02)
+        if self.wait_for_viewer > 0 and self._subscriptions.count:
+            time.sleep(SUBSCRIBE_SETTLE)
         self._resend_latched()
 
     def on_cycle(self, frame: CycleFrame) -> None:
