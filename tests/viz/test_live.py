@@ -33,7 +33,8 @@ from hinav.sim.episode import run_episode  # noqa: E402
 from hinav.sim.log import EpisodeLog  # noqa: E402
 from hinav.sim.observe import RealTimePacer  # noqa: E402
 from hinav.viz.bag import replay_scans  # noqa: E402
-from hinav.viz.live import TOPIC_TYPES, LiveStream, parse_address  # noqa: E402
+from hinav.viz.live import TOPIC_TYPES, LiveStream  # noqa: E402
+from hinav.viz.live_server import parse_address  # noqa: E402
 
 SCENE = """
 name: live-small

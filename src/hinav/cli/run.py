@@ -265,7 +265,8 @@ def _live_observers(
     """The observers of ``--live``: the pacer (unless ``--speed 0``), then the stream,
     whose server ``stack`` stops on the way out (Ctrl-C included)."""
     from hinav.sim.observe import RealTimePacer
-    from hinav.viz.live import DEFAULT_HOST, DEFAULT_PORT, LiveStream, parse_address
+    from hinav.viz.live import LiveStream
+    from hinav.viz.live_server import DEFAULT_HOST, DEFAULT_PORT, parse_address
 
     host, port = (DEFAULT_HOST, DEFAULT_PORT) if address is None else parse_address(address)
     stream = stack.enter_context(LiveStream(host, port, wait_for_viewer=wait or 0.0))
