@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from pathlib import Path as FsPath
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from hinav.cli.common import _fail_input, _fmt, _require, app, console
+from hinav.cli.common import _fail_input, _fmt, _require, app, console, err_console
 from hinav.errors import (
     EXIT_FAILED,
     EXIT_OK,
     HinavError,
     InputError,
 )
+
+if TYPE_CHECKING:
+    from hinav.viz.live_server import LiveServer
 
 
 @app.command()
@@ -40,6 +44,17 @@ def ros2(
     max_wall: Annotated[
         float | None, typer.Option(min=0.1, help="Exit after this many seconds [s].")
     ] = None,
+    live: Annotated[
+        bool,
+        typer.Option(
+            help="Navigator: also serve its topics to Foxglove (ws://127.0.0.1:8765; needs "
+            "hinav[live])."
+        ),
+    ] = False,
+    live_address: Annotated[
+        str | None,
+        typer.Option(metavar="HOST:PORT", help="Where --live listens (default 127.0.0.1:8765)."),
+    ] = None,
 ) -> None:
     """Run hinav as a ROS 2 node (rclpy), or a simulated robot to drive with it."""
     if (params is None) == (sim_robot is None):
@@ -47,6 +62,15 @@ def ros2(
     if send not in ("path", "goal"):
         _fail_input(InputError("must be 'path' or 'goal'", field="--send"))
     _require("rclpy", "ros2", "ros2")
+    if live:
+        if params is None:
+            _fail_input(
+                InputError("serves the navigator node's topics: give --params", field="--live")
+            )
+        _require("foxglove", "live", "--live")
+        _require("rosbags", "live", "--live")
+    elif live_address is not None:
+        _fail_input(InputError("applies with --live only", field="--live-address"))
     from hinav.ros2.core import NavigatorCore, SimRobotCore, load_sim_scenario
 
     try:
@@ -64,12 +88,36 @@ def ros2(
     from hinav.ros2 import node
 
     if params is not None:
-        reached = node.run_navigator(config, base, exit_on_goal=exit_on_goal, max_wall=max_wall)
+        with ExitStack() as stack:
+            server = _live_server(stack, live_address) if live else None
+            reached = node.run_navigator(
+                config, base, exit_on_goal=exit_on_goal, max_wall=max_wall, live=server
+            )
         raise typer.Exit(EXIT_OK if reached or not exit_on_goal else EXIT_FAILED)
     res = node.run_sim_robot(sim_core, send=send, result_file=result, max_wall=max_wall)
     style = "green" if res["status"] == "succeeded" else "red"
     console.print(f"[{style}]{res['status']}[/] in {res['time_s']:.1f} s")
     raise typer.Exit(EXIT_OK if res["status"] == "succeeded" else EXIT_FAILED)
+
+
+def _live_server(stack: ExitStack, address: str | None) -> LiveServer:
+    """The Foxglove server of ``hinav ros2 --live`` (stopped by ``stack``); exits 2 with
+    one line when it cannot listen there."""
+    from hinav.viz.live_server import DEFAULT_HOST, DEFAULT_PORT, LiveServer, parse_address
+
+    try:
+        host, port = (DEFAULT_HOST, DEFAULT_PORT) if address is None else parse_address(address)
+        server = stack.enter_context(LiveServer(host, port))
+    except InputError as exc:
+        _fail_input(exc)
+        raise  # not reached: _fail_input exits
+    err_console.print(
+        f"live: serving {server.summary.url} (in Foxglove: Open connection, Foxglove WebSocket)",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
+    return server
 
 
 @app.command("list")

@@ -21,7 +21,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import rclpy
@@ -42,6 +42,10 @@ from hinav.ros2.core import (
     quaternion_from_yaw,
     yaw_from_quaternion,
 )
+from hinav.ros2.live import LiveMirror
+
+if TYPE_CHECKING:
+    from hinav.viz.live_server import LiveServer
 
 Log = Callable[[str], None]
 
@@ -109,12 +113,17 @@ class NavigatorNode(Node):
     Args:
         core: The navigator logic.
         name: Node name.
+        live: Mirror the node's topics to Foxglove (``--live``), or ``None``.
     """
 
-    def __init__(self, core: NavigatorCore, name: str = "hinav") -> None:
+    def __init__(
+        self, core: NavigatorCore, name: str = "hinav", live: LiveMirror | None = None
+    ) -> None:
         super().__init__(name)
         self.core = core
+        self.live = live
         topics: TopicsConfig = core.config.topics
+        self.topics = topics
         self.frame = "odom"
         self.status = ""
         self.goal_reached = False
@@ -132,6 +141,9 @@ class NavigatorNode(Node):
         stamp, pose, vel = odom_to_arrays(msg)
         self.frame = msg.header.frame_id or self.frame
         self.core.on_odom(stamp, pose, vel, time.monotonic())
+        if self.live is not None:
+            self.live.message(self.topics.odom, msg, stamp)
+            self.live.odometry(self.frame, pose, stamp)
 
     def _on_scan(self, msg: Any) -> None:
         ranges = np.frombuffer(msg.ranges, dtype=np.float32).astype(float)
@@ -144,13 +156,19 @@ class NavigatorNode(Node):
             float(msg.range_max),
             time.monotonic(),
         )
+        if self.live is not None:
+            self.live.message(self.topics.scan, msg, _stamp_seconds(msg.header.stamp))
 
     def _on_path(self, msg: Any) -> None:
         self.core.on_path(path_to_points(msg))
+        if self.live is not None:
+            self.live.message(self.topics.path, msg, _stamp_seconds(msg.header.stamp))
 
     def _on_goal(self, msg: Any) -> None:
         p, q = msg.pose.position, msg.pose.orientation
         self.core.on_goal(np.array([p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w)]))
+        if self.live is not None:
+            self.live.message(self.topics.goal, msg, _stamp_seconds(msg.header.stamp))
 
     def _tick(self) -> None:
         result: TickResult = self.core.tick(time.monotonic())
@@ -162,8 +180,16 @@ class NavigatorNode(Node):
         t = self.core.odom_time  # paths carry the odometry's time
         if not math.isfinite(t):
             t = self.get_clock().now().nanoseconds * 1e-9
-        self.local_pub.publish(fill_path(PathMsg(), result.local_path, self.frame, t))
-        self.pred_pub.publish(fill_path(PathMsg(), result.prediction, self.frame, t))
+        local = fill_path(PathMsg(), result.local_path, self.frame, t)
+        prediction = fill_path(PathMsg(), result.prediction, self.frame, t)
+        self.local_pub.publish(local)
+        self.pred_pub.publish(prediction)
+        if self.live is not None:
+            self.live.message(self.topics.cmd_vel, twist, t)
+            self.live.message(self.topics.local_path, local, t)
+            self.live.message(self.topics.prediction, prediction, t)
+            status = result.status + (f": {result.message}" if result.message else "")
+            self.live.tick(t, f"t {t:.1f} s | {status} | cmd {twist.linear.x:.2f} m/s")
         if result.status != self.status:
             text = f"status: {result.status}" + (f" ({result.message})" if result.message else "")
             if result.status == "error":
@@ -273,8 +299,16 @@ def run_navigator(
     *,
     exit_on_goal: bool = False,
     max_wall: float | None = None,
+    live: LiveServer | None = None,
 ) -> bool:
     """Run the navigator node until shutdown (or the goal, with ``exit_on_goal``).
+
+    Args:
+        config: The node's parameters.
+        base: The folder relative paths in them are read from.
+        exit_on_goal: Return once the goal is reached.
+        max_wall: Return after this long [s] of wall clock.
+        live: Mirror the node's topics to this Foxglove server (``--live``).
 
     Returns:
         Whether the goal was reached.
@@ -282,7 +316,10 @@ def run_navigator(
     core = NavigatorCore(config, base)
     rclpy.init(args=[])
     try:
-        node = NavigatorNode(core)
+        mirror = None
+        if live is not None:
+            mirror = LiveMirror(live, config.topics, np.asarray(config.laser_offset, dtype=float))
+        node = NavigatorNode(core, live=mirror)
         node.get_logger().info(
             f"hinav navigator up: {config.control_rate:g} Hz, odom {config.topics.odom}, scan "
             f"{config.topics.scan}, path {config.topics.path} / goal {config.topics.goal}"
