@@ -47,6 +47,7 @@ nav:
       - Using hinav from Python: using-hinav-from-python.md
       - ROS 2: ros-2.md
       - Bags for Foxglove and ROS: bags-for-foxglove-and-ros.md
+      - Live view in Foxglove: live-view-in-foxglove.md
       - nav2 parameters: nav2-parameters.md
       - Gymnasium: gymnasium.md
       - Animations: animations.md

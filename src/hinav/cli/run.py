@@ -73,7 +73,7 @@ def run(
         bool,
         typer.Option(
             help="Stream the episode to Foxglove as it runs (open the connection "
-            "ws://127.0.0.1:8765 there; needs hinav[live])."
+            "ws://127.0.0.1:8765 there; needs the live extra)."
         ),
     ] = False,
     live_address: Annotated[

@@ -47,8 +47,8 @@ def ros2(
     live: Annotated[
         bool,
         typer.Option(
-            help="Navigator: also serve its topics to Foxglove (ws://127.0.0.1:8765; needs "
-            "hinav[live])."
+            help="Navigator: also serve its topics to Foxglove (ws://127.0.0.1:8765; needs the "
+            "live extra)."
         ),
     ] = False,
     live_address: Annotated[
