@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from hinav.planning.tracking import MovingObstacleTracker, TrackingConfig
+from hinav.planning.tracking import (
+    MovingObstacleTracker,
+    TrackingConfig,
+    cluster,
+    pair_clusters,
+    small_clusters,
+)
 
 PERIOD = 0.1  # [s] scan period
 
@@ -130,3 +136,67 @@ def test_the_thinned_trail_equals_the_norm_loop_it_replaced() -> None:
             if np.linalg.norm(past[i] - past[keep[-1]]) >= 0.1:
                 keep.append(i)
         assert _spaced(past, 0.1) == keep
+
+
+def test_two_legs_seen_apart_are_one_cluster_but_lone_returns_are_not_joined() -> None:
+    a = np.linspace(2.0, 4.3, 3)
+    leg = 0.06 * np.column_stack([np.cos(a), np.sin(a)])
+    left, right = leg + np.array([3.0, 0.15]), leg + np.array([3.0, -0.15])
+    wall = np.column_stack([np.full(5, 5.0), np.linspace(-0.06, 0.06, 5)])  # seen between them
+    grazing = np.column_stack([np.linspace(1.0, 2.2, 4), np.full(4, 2.0)])  # 0.4 m apart
+    far = leg + np.array([3.0, 2.0])
+    points = np.vstack([right, wall, left, grazing, far])
+    labels = cluster(points, 0.25, wrap=False)
+    assert len(np.unique(labels)) == 1 + 1 + 1 + 4 + 1  # legs apart, returns 0.4 m apart
+    joined = pair_clusters(points, labels, 0.45, 1.0)
+    assert joined[0] == joined[8] and len(np.unique(joined[:3])) == 1  # right leg + left leg
+    assert joined[3] != joined[0]  # the wall behind is 2 m away
+    assert len(np.unique(joined[11:15])) == 4  # one return each: never joined
+    assert joined[-1] != joined[0]
+    clusters = small_clusters(points, joined, 3, 1.0)
+    assert [len(c) for c in clusters] == [6, 5, 3]  # the person, the wall, the far leg
+    np.testing.assert_array_equal(pair_clusters(points, labels, 0.0, 1.0), labels)
+    # two legs whose union is larger than max_size stay apart
+    np.testing.assert_array_equal(pair_clusters(points, labels, 0.45, 0.2)[:8], labels[:8])
+
+
+def _scan(legs: list[np.ndarray], radius: float, wall_x: float) -> np.ndarray:
+    """A 1-degree lidar at the origin looking at leg discs (centres [m], ``radius`` [m])
+    in front of a wall at ``x = wall_x`` [m]: the nearest hit per beam, in beam order."""
+    angles = np.deg2rad(np.arange(-80.0, 10.0, 1.0))
+    d = np.column_stack([np.cos(angles), np.sin(angles)])
+    hit = wall_x / d[:, 0]
+    for c in legs:
+        along = d @ c
+        miss = along**2 - (c @ c - radius**2)
+        t = np.where(miss >= 0.0, along - np.sqrt(np.maximum(miss, 0.0)), np.inf)
+        hit = np.minimum(hit, np.where(t > 0.0, t, np.inf))
+    return d * hit[:, None]
+
+
+def _legs_walk(pair_distance: float) -> tuple[set[int], float | None]:
+    """A person walking across the robot's line (at x = 3 m, 1 m/s towards +y) seen as
+    two legs 0.3 m apart that swing 0.15 m ahead and behind (the simulator's gait), the
+    wall behind seen between them: the idents of the tracks that counted as movers, and
+    when the first did [s]."""
+    tracker = MovingObstacleTracker(TrackingConfig(pair_distance=pair_distance))
+    idents: set[int] = set()
+    first = None
+    for k in range(40):
+        t = k * PERIOD
+        body = np.array([3.0, -3.0 + 1.0 * t])
+        swing = 0.15 * np.sin(np.pi * t / 0.7)  # [m] fore/aft: a 0.7 m step at 1 m/s
+        legs = [body + np.array([-0.15, swing]), body + np.array([0.15, -swing])]
+        for track in tracker.update(_scan(legs, 0.06, 5.0), t):
+            idents.add(track.ident)
+            first = t if first is None else first
+    return idents, first
+
+
+def test_a_person_seen_as_two_legs_is_one_mover() -> None:
+    # at 3 m a 1-degree lidar sees each leg with one or two beams: apart, neither is a
+    # cluster worth tracking; joined, they are one track that moves
+    idents, first = _legs_walk(0.45)
+    assert len(idents) == 1
+    assert first is not None and first <= 1.5
+    assert _legs_walk(0.0) == (set(), None)

@@ -50,6 +50,13 @@ class TrackingConfig(Config):
 
     cluster_distance: PosFloat = Field(0.25, description="Points closer than this cluster [m].")
     max_size: PosFloat = Field(1.0, description="Larger clusters are static structure [m].")
+    pair_distance: NonNegFloat = Field(
+        0.45,
+        le=2.0,
+        description="Clusters this small and closer than this are one object when together "
+        "they stay within max_size: a person's two legs, seen apart through the gap between them, "
+        "are one track, not two that split and merge from scan to scan (0: never) [m].",
+    )
     gate: PosFloat = Field(0.5, description="Association gate between scans [m].")
     min_speed: PosFloat = Field(0.15, description="Slower tracks count as still [m/s].")
     max_speed: PosFloat = Field(
@@ -233,6 +240,73 @@ class _Surface:
         return np.asarray(d.min(axis=1))
 
 
+def pair_clusters(
+    points: FloatArray, labels: np.ndarray, distance: float, max_size: float
+) -> np.ndarray:
+    """``labels`` ``(P,)`` (from :func:`cluster`) with clusters of ``points`` ``(P, 2)``
+    [m] joined where two small ones (bounding-box diagonals within ``distance``, one of
+    them two points or more) come within ``distance`` [m] of each other and their
+    union's diagonal stays within ``max_size`` [m]: a person's two legs.
+
+    Nearest pairs join first (ties in label order); a cluster joined stays joined, so
+    three legs' worth of points join only while the union stays small.
+    """
+    if distance <= 0.0 or len(points) == 0:
+        return labels
+    order = np.argsort(labels, kind="stable")
+    grouped = points[order]
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(labels[order])) + 1])
+    if len(starts) < 2:
+        return labels
+    ends = np.append(starts[1:], len(grouped))
+    lo = np.minimum.reduceat(grouped, starts, axis=0)
+    hi = np.maximum.reduceat(grouped, starts, axis=0)
+    # leg-sized; a pair needs one part seen by two beams or more: lone returns (a wall's
+    # sparse samples at a grazing angle) are never joined into something to track
+    count = ends - starts
+    small = np.flatnonzero(np.hypot(*(hi - lo).T) <= distance)
+    if len(small) < 2:
+        return labels
+    # candidate pairs: bounding boxes closer than the distance (then the points' own)
+    gap = np.maximum(
+        lo[small, None, :] - hi[None, small, :], lo[None, small, :] - hi[small, None, :]
+    )
+    box = np.hypot(*np.maximum(gap, 0.0).transpose(2, 0, 1))
+    a_idx, b_idx = np.nonzero(np.triu(box <= distance, k=1))
+    if not len(a_idx):
+        return labels
+    pairs = []
+    for a, b in zip(small[a_idx].tolist(), small[b_idx].tolist(), strict=True):
+        pa, pb = grouped[starts[a] : ends[a]], grouped[starts[b] : ends[b]]
+        d = np.hypot(pa[:, None, 0] - pb[None, :, 0], pa[:, None, 1] - pb[None, :, 1])
+        gap_ab = float(d.min())
+        if gap_ab <= distance and max(count[a], count[b]) >= 2:
+            pairs.append((gap_ab, a, b))
+    root = list(range(len(starts)))
+
+    def find(i: int) -> int:
+        while root[i] != i:
+            i = root[i]
+        return i
+
+    box_lo, box_hi = lo.copy(), hi.copy()
+    for _, a, b in sorted(pairs):
+        ra, rb = find(a), find(b)
+        if ra == rb:
+            continue
+        u_lo, u_hi = np.minimum(box_lo[ra], box_lo[rb]), np.maximum(box_hi[ra], box_hi[rb])
+        if float(np.hypot(*(u_hi - u_lo))) > max_size:
+            continue
+        ra, rb = min(ra, rb), max(ra, rb)
+        root[rb] = ra
+        box_lo[ra], box_hi[ra] = u_lo, u_hi
+    group_label = labels[order][starts]  # each group's label
+    new = np.array([group_label[find(i)] for i in range(len(starts))], dtype=labels.dtype)
+    out = np.empty_like(labels)
+    out[order] = np.repeat(new, ends - starts)
+    return out
+
+
 def small_clusters(
     points: FloatArray, labels: np.ndarray, min_points: int, max_size: float
 ) -> list[FloatArray]:
@@ -303,7 +377,9 @@ class MovingObstacleTracker:
         if len(pts):
             self.history.append((time, _Surface(pts, cfg.cluster_distance)))
         self.history = [(t, tree) for t, tree in self.history if time - t <= 2.0 * cfg.baseline]
-        labels = cluster(pts, cfg.cluster_distance)
+        labels = pair_clusters(
+            pts, cluster(pts, cfg.cluster_distance), cfg.pair_distance, cfg.max_size
+        )
         clusters = small_clusters(pts, labels, cfg.min_points, cfg.max_size)
         centroids = np.array([c.mean(axis=0) for c in clusters]).reshape(-1, 2)
         new_tracks: list[Track] = []
