@@ -103,6 +103,11 @@ class PlanningLayer(Protocol):
 
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput: ...
 
+    def set_global_path(self, global_path: Path, obs: Observation) -> None:
+        """Follow a new global path from this cycle on (a global replan); the tracker
+        sees a new reference version."""
+        ...
+
     def moving_obstacles(self) -> MovingObstacles | None:
         """The moving obstacles it tracks (updated as it plans), or ``None``."""
         ...

@@ -14,6 +14,13 @@ Each control cycle (SPEC section 0):
    moving obstacles (:meth:`~hinav.interfaces.types.PlanningLayer.moving_obstacles`)
    with the safety layer, which otherwise tracks its own.
 
+Beyond the paper, with a :class:`~hinav.nav.replanning.GlobalReplanner` (``replanning:``,
+off by default) each cycle starts by applying the scan to the rolling costmap and, when a
+replan is due (periodically, or because the planning layer reported the global path
+blocked the cycle before), planning the global path again; an adopted path is handed to
+the planning layer before it plans (:attr:`Navigator.global_path` and
+:attr:`Navigator.global_version` follow it).
+
 The navigator is pure computation: it never touches the simulator.
 """
 
@@ -38,6 +45,7 @@ from hinav.interfaces.types import (
     TrackerOutput,
 )
 from hinav.nav.deadlines import CycleBudget
+from hinav.nav.replanning import GlobalReplanner
 from hinav.nav.safety import Fault, SafetyLayer
 
 
@@ -88,6 +96,8 @@ class Navigator:
         global_path: The global path.
         safety: The safety layer run after the tracker, or ``None`` (the bare stack).
         budget: The cycle's and the stages' wall-clock budgets (overruns are counted).
+        replanner: The global replanning on the rolling costmap, or ``None`` (the path
+            is planned once).
     """
 
     def __init__(
@@ -97,15 +107,23 @@ class Navigator:
         global_path: Path,
         safety: SafetyLayer | None = None,
         budget: CycleBudget | None = None,
+        replanner: GlobalReplanner | None = None,
     ) -> None:
         self.budget = budget if budget is not None else CycleBudget()
         self.planner = planner
         self.tracker = tracker
-        self.global_path = global_path
+        self.initial_path = global_path
         self.safety = safety
+        self.replanner = replanner
         self.reset()
 
     def reset(self) -> None:
+        self.global_path = self.initial_path
+        self.global_version = 0
+        """Increases with every global path adopted by a replan."""
+        self._blocked = False
+        if self.replanner is not None:
+            self.replanner.reset()
         self.planner.reset(self.global_path)
         self.tracker.reset()
         if self.safety is not None:
@@ -120,13 +138,21 @@ class Navigator:
         safety = self.safety
         clock = time.perf_counter
         t0 = clock()
+        self._replan_timing: dict[str, float] = {}
         usable = bool(np.all(np.isfinite(obs.pose)) and np.all(np.isfinite(obs.velocity)))
         if safety is not None and (safety.faulted or not usable):
             plan, out = self._idle(trace)  # nothing to plan on: the safety layer stops
-            t1 = t2 = clock()
+            tr = t1 = t2 = clock()
         else:
+            replan = self._replan(obs) if self.replanner is not None else None
+            tr = clock()  # the global replan is timed apart (costmap_ms, global_plan_ms)
             plan = self.planner.plan(obs, trace=trace)
             t1 = clock()
+            self._blocked = bool(plan.info.get("blocked", 0))
+            if replan is not None:
+                plan.info.update(replan[0])
+                if plan.trace is not None and replan[1] is not None:
+                    plan.trace["global_replan"] = replan[1]
             out = self.tracker.track(obs, plan.reference)
             t2 = clock()
             self._last_plan = plan
@@ -141,12 +167,33 @@ class Navigator:
             info.update(verdict.info())
             fault = verdict.fault
         t3 = clock()
-        stages = {"plan": 1e3 * (t1 - t0), "track": 1e3 * (t2 - t1), "safety": 1e3 * (t3 - t2)}
+        stages = {"plan": 1e3 * (t1 - tr), "track": 1e3 * (t2 - t1), "safety": 1e3 * (t3 - t2)}
         timing = {f"{k}_ms": v for k, v in stages.items()}
         timing.update(self.budget.overruns(stages, 1e3 * (t3 - t0)))
+        timing.update(self._replan_timing)
         return CycleResult(
             command=command, plan=plan, tracker=out, info=info, fault=fault, stage_timing=timing
         )
+
+    def _replan(self, obs: Observation) -> tuple[dict[str, float | int | str], Any]:
+        """Update the rolling costmap, replan if due and adopt the new path if it wins;
+        the log's scalars and the trace of a replan that ran (else ``None``)."""
+        replanner = self.replanner
+        assert replanner is not None
+        event, self._replan_timing = replanner.step(
+            obs, self.global_path, self.global_version, self._blocked
+        )
+        if event is not None and event.adopted:
+            assert event.path is not None
+            self.global_path = event.path
+            self.global_version += 1
+            self.planner.set_global_path(event.path, obs)
+        stats = replanner.stats
+        info: dict[str, float | int | str] = {
+            "global_plans": stats.plans,
+            "global_replans": stats.adopted,
+        }
+        return info, None if event is None else event.trace()
 
     def _idle(self, trace: bool) -> tuple[PlanOutput, TrackerOutput]:
         """The last plan (or a stop on the global path) and a zero tracker output."""

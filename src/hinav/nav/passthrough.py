@@ -33,6 +33,17 @@ class GlobalOnly:
             path=global_path, kind=ReferenceKind.GLOBAL, version=0, speed=self.speed, goal=self.goal
         )
 
+    def set_global_path(self, global_path: Path, obs: Observation) -> None:
+        """Track a new global path from now on (a new reference version)."""
+        assert self._ref is not None, "reset() first"
+        self._ref = Reference(
+            path=global_path,
+            kind=ReferenceKind.GLOBAL,
+            version=self._ref.version + 1,
+            speed=self.speed,
+            goal=self.goal,
+        )
+
     def plan(self, obs: Observation, *, trace: bool = False) -> PlanOutput:
         assert self._ref is not None, "reset() first"
         return PlanOutput(mode=Mode.NOMINAL, reference=self._ref, trace={} if trace else None)

@@ -517,6 +517,22 @@ def plan_path(
     return _resample(raw, cfg.spacing, s, g)  # pragma: no cover - safety net
 
 
+def traversal_cost(
+    costmap: Costmap, points: FloatArray, config: GlobalPlannerConfig | None = None
+) -> tuple[bool, float]:
+    """Whether the polyline ``points`` ``(M, 2)`` [m] enters a cell the planner may not
+    (or leaves the map), and its traversal cost ``integral (1 + cost_weight * cost / 252)
+    ds`` [m], the planner's objective (a lone point: ``(False, 0.0)``)."""
+    cfg = config if config is not None else GlobalPlannerConfig()
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < 2:
+        return False, 0.0
+    hits, cost, _ = _evaluate_segments(
+        costmap, _blocked_mask(costmap, cfg), _penalty(costmap, cfg), pts[:-1], pts[1:], peak=False
+    )
+    return bool(hits.any()), float(cost.sum())
+
+
 def plan_global_path(
     grid: OccupancyGrid,
     footprint: Footprint,
@@ -556,10 +572,21 @@ def plan_global_path(
     Raises:
         PlanningError: When not even the plain plan exists (see :func:`plan_path`).
     """
+    return plan_with_margin(inflate(grid, footprint, inflation), start, goal, config, margin)
+
+
+def plan_with_margin(
+    costmap: Costmap,
+    start: FloatArray,
+    goal: FloatArray,
+    config: GlobalPlannerConfig | None = None,
+    margin: float = 0.0,
+) -> Path:
+    """:func:`plan_path` on ``costmap`` keeping ``margin`` [m] from the obstacles where it
+    can: the tiers of :func:`plan_global_path` (start and goal: ``(2,)`` [m])."""
     cfg = config if config is not None else GlobalPlannerConfig()
-    costmap = inflate(grid, footprint, inflation)
     inscribed = costmap.inscribed_radius
-    for extra in (grid.resolution, 0.0) if margin > 0.0 else ():
+    for extra in (costmap.resolution, 0.0) if margin > 0.0 else ():
         cost = int(
             inflation_cost(
                 inscribed + margin + extra,
@@ -583,4 +610,6 @@ __all__ = [
     "plan_global_path",
     "plan_grid_path",
     "plan_path",
+    "plan_with_margin",
+    "traversal_cost",
 ]

@@ -153,6 +153,27 @@ class HierarchicalPlanner:
         self.people.reset()
         self.memory = EpisodeMemory()
 
+    def set_global_path(self, global_path: Path, obs: Observation) -> None:
+        """Follow a new global path (a global replan) from this cycle on, as Algorithm 1
+        follows the first one: back to nominal mode on it (any local path, sub-goal and
+        pending replan dropped, the risk judged afresh on it), a new reference version so
+        the tracker resets its horizons, and the progress timers restarted. The movers'
+        tracks and the episode's counters are kept."""
+        mem = self.memory
+        self._drop_search()
+        self.global_path = global_path
+        self._gproj.reset()
+        self._lproj.reset()
+        mem.state = PlannerState.NOMINAL
+        mem.local = None
+        mem.subgoal = None
+        mem.command_hint = None
+        mem.profile = None
+        mem.profile_key = None
+        mem.failed_in_a_row = 0
+        mem.version += 1
+        self._restart_progress(obs)
+
     @property
     def state(self) -> PlannerState:
         return self.memory.state

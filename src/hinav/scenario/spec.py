@@ -3,9 +3,11 @@
 A scenario names a robot, a start and a goal, a world (bounds, an optional map_server map,
 static and moving obstacles, people walking with the social force model), the sensor,
 simulation settings, the planner and controller with their parameters, the stack's safety
-layer (``safety:``, :class:`~hinav.nav.safety.SafetyConfig`, on by default) and the faults
+layer (``safety:``, :class:`~hinav.nav.safety.SafetyConfig`, on by default), the faults
 injected into the episode (``faults:``, :class:`~hinav.sim.faults.FaultsConfig`, none by
-default). Every key is validated: an unknown key, a wrong type or an impossible value is an
+default) and the global replanning on a costmap from the scan (``replanning:``,
+:class:`~hinav.nav.replanning.ReplanningConfig`, off by default). Every key is
+validated: an unknown key, a wrong type or an impossible value is an
 :class:`~hinav.errors.InputError` naming the file and the key's path
 (``world.obstacles[2].circle.radius``). The start and goal are checked against the
 world: a start whose footprint collides, or a goal inside an obstacle, is refused.
@@ -61,6 +63,7 @@ from hinav.core.world import (
 )
 from hinav.errors import InputError
 from hinav.io.yamlio import read_yaml
+from hinav.nav.replanning import ReplanningConfig
 from hinav.nav.safety import SafetyConfig
 from hinav.scenario.components import ComponentSpec, ControllerSpec, PlannerSpec
 from hinav.scenario.faults import FaultsConfig
@@ -171,6 +174,10 @@ class ScenarioSpec(Config):
     )
     faults: FaultsConfig = Field(
         default_factory=FaultsConfig, description="Faults injected into the episode (none)."
+    )
+    replanning: ReplanningConfig = Field(
+        default_factory=ReplanningConfig,
+        description="A costmap from the scan and global replanning on it (off by default).",
     )
     seed: int = Field(
         0,

@@ -4,7 +4,9 @@ The default stack of ``hinav run`` is :data:`DEFAULT_PLANNER` + :data:`DEFAULT_C
 Parameters come from the scenario's ``planner:`` / ``controller:`` sections when those
 sections name the chosen component (or name none), and can be overridden by the caller.
 Every stack ends in the safety layer (:mod:`hinav.nav.safety`) configured by the
-scenario's ``safety:`` section, which is on unless that section says ``enabled: false``.
+scenario's ``safety:`` section, which is on unless that section says ``enabled: false``,
+and, when the ``replanning:`` section enables it and the scenario has a prior map, the
+global replanning on a costmap from the scan (:mod:`hinav.nav.replanning`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from hinav.errors import InputError, PlanningError
 from hinav.interfaces.registry import CONTROLLERS, PLANNERS
 from hinav.interfaces.types import StackContext
 from hinav.nav.navigator import Navigator
+from hinav.nav.replanning import make_replanner
 from hinav.nav.safety import make_safety
 from hinav.scenario.spec import ComponentSpec, Scenario
 
@@ -145,4 +148,11 @@ def build_navigator(
             raise
         raise InputError(exc.reason, source=scenario.source, field=exc.field) from None
     safety = make_safety(scenario.spec.safety, context)
-    return Navigator(layer, tracker, path, safety=safety)
+    replanner = make_replanner(
+        scenario.spec.replanning,
+        scenario.prior_grid,
+        scenario.robot,
+        scenario.goal,
+        scenario.spec.global_path.spacing,
+    )
+    return Navigator(layer, tracker, path, safety=safety, replanner=replanner)

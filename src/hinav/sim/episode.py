@@ -122,8 +122,8 @@ def run_episode(
             local_paths.append((obs.time, ref.path.points.copy()))
         last_version = ref.version
         row = _row(
-            obs.time, sim.pose, sim.velocity, cycle, ref_proj, global_proj, global_path,
-            sim.clearance(),
+            obs.time, sim.pose, sim.velocity, cycle, ref_proj, global_proj, nav.global_path,
+            nav.global_version, sim.clearance(),
         )  # fmt: skip
         row.update(faults.cycle_info())
         if sim.crowd is not None:
@@ -187,6 +187,10 @@ def run_episode(
     if sim.collision_reason:
         metrics["collision_reason"] = sim.collision_reason
     metrics["safety_enabled"] = nav.safety is not None
+    if nav.replanner is not None:
+        stats = nav.replanner.stats
+        metrics["global_plans"] = stats.plans
+        metrics["global_replans"] = stats.adopted
     if sim.end_reason:
         metrics["end_reason"] = sim.end_reason
     if faults.active:
@@ -213,11 +217,13 @@ def _row(
     ref_proj: ProjectionTracker,
     global_proj: ProjectionTracker,
     global_path: Path,
+    global_version: int,
     clearance: float,
 ) -> dict[str, float | int | str]:
-    """The log row of one cycle at the robot's true ``pose`` (3,) and ``velocity`` (2,)."""
+    """The log row of one cycle at the robot's true ``pose`` (3,) and ``velocity`` (2,);
+    ``gref``/``gerr`` against the global path followed then (``global_version``)."""
     ref = cycle.reference
-    gp = global_proj.project(global_path, pose, 0)
+    gp = global_proj.project(global_path, pose, global_version)
     rp = gp if ref.kind == "global" else ref_proj.project(ref.path, pose, ref.version)
     return {
         "t": time,
