@@ -185,6 +185,8 @@ def _pieces(u0: float, v0: float, u1: FloatArray, v1: FloatArray) -> tuple[IntAr
     between the grid lines they cross, but the last (the end point's cell) and those of no
     length (a touched corner): each piece's segment index and mid parameter ``t`` in (0, 1)."""
     m = len(u1)
+    if m == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
     ua, va = np.full(m, u0), np.full(m, v0)
     seg_x, t_x = _crossings(ua, np.asarray(u1, dtype=float))
     seg_y, t_y = _crossings(va, np.asarray(v1, dtype=float))
