@@ -365,3 +365,71 @@ def test_cli_validate_and_run_with_nav2(nav2_file: Path, tmp_path: Path) -> None
     res = runner.invoke(app, ["run", str(scene), "--nav2-params", str(bad), "--quiet"])
     assert res.exit_code == 2
     assert "robot.max_yaw_rate" in res.output
+
+
+REPLANNING_PARAMS = """
+planner_server:
+  ros__parameters:
+    expected_planner_frequency: 2.0
+    use_sim_time: True
+    planner_plugins: ["GridBased"]
+    GridBased:
+      plugin: "nav2_navfn_planner/NavfnPlanner"
+      tolerance: 0.5
+      use_astar: false
+      allow_unknown: false
+global_costmap:
+  global_costmap:
+    ros__parameters:
+      plugins: ["obstacle_layer", "inflation_layer"]
+      obstacle_layer:
+        plugin: "nav2_costmap_2d::ObstacleLayer"
+        enabled: True
+        observation_sources: scan
+        scan:
+          topic: /scan
+          clearing: True
+          marking: True
+          data_type: "LaserScan"
+          raytrace_max_range: 4.0
+          obstacle_max_range: 3.5
+      inflation_layer:
+        plugin: "nav2_costmap_2d::InflationLayer"
+        inflation_radius: 0.45
+"""
+
+
+def test_planner_frequency_obstacle_ranges_and_allow_unknown_map_onto_replanning(
+    tmp_path: Path,
+) -> None:
+    p = tmp_path / "nav2.yaml"
+    p.write_text(REPLANNING_PARAMS)
+    mapped, unmapped = load_nav2_params(p)
+    assert mapped["replanning"] == {
+        "period": 0.5,
+        "planner": {"allow_unknown": False},
+        "obstacle_layer": {
+            "clearing": True,
+            "marking": True,
+            "raytrace_max_range": 4.0,
+            "obstacle_max_range": 3.5,
+        },
+    }
+    keys = {line.split(": ", 1)[0] for line in unmapped}
+    assert "global_costmap.obstacle_layer.scan.topic" in keys
+    assert "planner_server.GridBased.use_astar" in keys
+    scn, _ = load_scenario_with_nav2("aisle", p)
+    rp = scn.spec.replanning
+    assert not rp.enabled  # the scenario switches it on, not the params file
+    assert rp.period == 0.5 and rp.obstacle_layer.raytrace_max_range == 4.0
+    assert not rp.planner.allow_unknown and rp.costmap.inflation_radius == 0.45
+    p.write_text(REPLANNING_PARAMS.replace("raytrace_max_range: 4.0", "raytrace_max_range: -4.0"))
+    with pytest.raises(InputError, match=r"replanning\.obstacle_layer\.raytrace_max_range"):
+        load_scenario_with_nav2("aisle", p)
+    p.write_text(
+        REPLANNING_PARAMS.replace(
+            "expected_planner_frequency: 2.0", "expected_planner_frequency: -1.0"
+        )
+    )
+    with pytest.raises(InputError, match=r"planner_server\.expected_planner_frequency"):
+        load_nav2_params(p)

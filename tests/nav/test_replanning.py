@@ -206,3 +206,17 @@ def test_replanning_off_leaves_the_first_path(tmp_path: FsPath) -> None:
     nav = build_navigator(scn)
     assert nav.replanner is None
     assert nav.global_path is nav.initial_path
+
+
+def test_the_readme_replanning_example_validates() -> None:
+    import re
+
+    readme = (FsPath(__file__).parents[2] / "README.md").read_text()
+    (block,) = [
+        b for b in re.findall(r"```yaml\n(.*?)```", readme, flags=re.S) if "replanning:" in b
+    ]
+    from hinav.io.yamlio import parse_yaml
+
+    data = parse_yaml(block)
+    spec = validate(ScenarioSpec, {"start": [0.0, 0.0, 0.0], "goal": [1.0, 0.0], **data})
+    assert spec.replanning.enabled and spec.replanning.obstacle_layer.raytrace_max_range == 5.0

@@ -25,11 +25,11 @@ from hinav.planning.costmap import (
 )
 from hinav.planning.global_planner import (
     GlobalPlannerConfig,
-    _evaluate_segments,
     plan_global_path,
     plan_grid_path,
     plan_path,
 )
+from hinav.planning.smoothing import evaluate_segments
 
 RES = 0.1
 TB3_MAP = FsPath("/work/shared/data/ros_maps/nav2/turtlebot3_world.yaml")
@@ -138,15 +138,16 @@ def path_costs(cm: Costmap, points: np.ndarray) -> np.ndarray:
     ("weight", "allow_unknown", "connectivity"),
     [(2.0, True, 8), (0.0, True, 8), (5.0, False, 8), (2.0, True, 4)],
 )
+@pytest.mark.parametrize("search", ["dijkstra", "astar"])
 def test_grid_search_is_optimal(
-    seed: int, weight: float, allow_unknown: bool, connectivity: int
+    seed: int, weight: float, allow_unknown: bool, connectivity: int, search: str
 ) -> None:
     rng = np.random.default_rng(seed)
     costs = random_costs(rng, (14, 17))
     costs[1, 1] = costs[12, 15] = 0
     cm = costmap_from(costs)
     cfg = GlobalPlannerConfig(
-        cost_weight=weight, allow_unknown=allow_unknown, connectivity=connectivity
+        cost_weight=weight, allow_unknown=allow_unknown, connectivity=connectivity, search=search
     )
     expected = reference_dijkstra(
         costs,
@@ -294,7 +295,7 @@ def test_segment_through_a_grid_corner_touches_both_diagonal_cells() -> None:
     blocked = costs >= INSCRIBED
     a = np.array([[0.05, 0.05], [0.05, 0.05]])
     b = np.array([[0.15, 0.15], [0.05, 0.09]])  # through the shared corner; inside (0, 0)
-    hits, cost, peak = _evaluate_segments(cm, blocked, np.ones((2, 2)), a, b)
+    hits, cost, peak = evaluate_segments(cm, blocked, np.ones((2, 2)), a, b)
     np.testing.assert_array_equal(hits, [True, False])
     np.testing.assert_allclose(cost, [0.1 * math.sqrt(2), 0.04])
     np.testing.assert_array_equal(peak, [LETHAL, 0])
@@ -509,3 +510,28 @@ def test_clearance_planner_falls_back_in_a_passage_narrower_than_the_margin() ->
     closed[40:47, 30] = 100
     with pytest.raises(PlanningError):  # and no path is still an error
         plan_global_path(OccupancyGrid(data=closed, resolution=0.05), fp, start, goal, margin=0.1)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compiled_segment_tracing_gives_the_numpy_floats(seed: int) -> None:
+    from hinav.core.compiled import use_compiled
+
+    rng = np.random.default_rng(seed)
+    costs = rng.integers(0, 253, size=(30, 40)).astype(np.uint8)
+    costs[rng.random(costs.shape) < 0.02] = LETHAL
+    cm = Costmap(costs=costs, distance=np.zeros(costs.shape), resolution=0.05, origin=(-0.3, 0.2))
+    blocked = costs >= INSCRIBED
+    penalty = 1.0 + 2.0 * costs / 252.0
+    # random segments, segments along grid lines and through grid corners, points
+    a = np.vstack([rng.uniform(-0.5, 2.2, (40, 2)), np.round(rng.uniform(0, 1.5, (40, 2)), 2)])
+    b = np.vstack([rng.uniform(-0.5, 2.2, (40, 2)), a[40:] + 0.05 * rng.integers(-8, 9, (40, 2))])
+    b[-5:] = a[-5:]
+    for pen, stop in ((penalty, False), (None, False), (penalty, True)):
+        with use_compiled(False):
+            ref = evaluate_segments(cm, blocked, pen, a, b)
+        got = evaluate_segments(cm, blocked, pen, a, b, stop_at_hit=stop)
+        np.testing.assert_array_equal(got[0], ref[0])
+        clear = ~ref[0] if stop else np.ones(len(a), dtype=bool)  # stopped at the hit
+        assert clear.sum() >= 10
+        np.testing.assert_array_equal(got[1][clear], ref[1][clear])
+        np.testing.assert_array_equal(got[2][clear], ref[2][clear])

@@ -20,9 +20,18 @@ nav2                                                   hinav
 ``progress_checker.required_movement_radius`` / ...    ``sim.progress.distance`` / ``time``
 ``local_costmap.robot_radius`` or ``footprint``        ``robot.radius`` or ``robot.footprint``
 ``global_costmap.inflation_layer.*`` and the static    ``costmap`` (:class:`InflationConfig`), the
-layer's ``lethal_cost_threshold`` etc.                 costmap the global path is planned on
+layer's ``lethal_cost_threshold`` etc.                 costmap the global path is planned on,
+                                                       and ``replanning.costmap``
+``global_costmap.<ObstacleLayer>.<source>.``           ``replanning.obstacle_layer.*`` (the
+``obstacle_max_range``, ``raytrace_max_range``, ...    first observation source)
+``planner_server.expected_planner_frequency`` [Hz]     ``replanning.period = 1 / f`` [s]
+``planner_server.<planner>.allow_unknown``             ``replanning.planner.allow_unknown``
 =====================================================  =========================================
 
+The ``replanning.*`` values set the global replanning (:mod:`hinav.nav.replanning`); it
+stays off unless the scenario says ``replanning: {enabled: true}`` (nav2's replanning
+rate is its behaviour tree's ``RateController``; ``expected_planner_frequency`` is the
+planner server's rate the closest to it).
 ``<DWB>`` is the controller plugin whose ``plugin`` is ``dwb_core::DWBLocalPlanner``
 (usually ``FollowPath``). Everything else is returned as an *unmapped* line
 ``key.path: why`` (``ros__parameters`` left out of the path), never silently dropped:
@@ -46,45 +55,21 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from hinav.errors import InputError
+from hinav.io.nav2reasons import (
+    CONTROLLER_REASONS,
+    COSTMAP_REASONS,
+    LOCAL_COSTMAP,
+    NO_COUNTERPART_DWB,
+    PLANNER_REASONS,
+)
 from hinav.io.yamlio import parse_yaml, read_yaml
 
 ROS_PARAMS = "ros__parameters"
 DWB_PLUGIN = "dwb_core::DWBLocalPlanner"
-READ_NODES = ("controller_server", "local_costmap", "global_costmap")
+READ_NODES = ("controller_server", "local_costmap", "global_costmap", "planner_server")
 
 # DWB keys that are consistent with hinav when zero: a non-holonomic robot.
 _Y_KEYS = ("max_vel_y", "min_vel_y", "acc_lim_y", "decel_lim_y")
-_NO_COUNTERPART_DWB = {
-    "debug_trajectory_details": "debug publishing; use `hinav run --trace`",
-    "publish_evaluation": "debug publishing; use `hinav run --trace`",
-    "publish_global_plan": "debug publishing; the bag (`--bag`) has /plan",
-    "publish_transformed_plan": "debug publishing; no counterpart",
-    "publish_local_plan": "debug publishing; the bag (`--bag`) has /local_plan",
-    "publish_trajectories": "debug publishing; use `hinav run --trace`",
-    "publish_cost_grid_pc": "debug publishing; no counterpart",
-    "marker_lifetime": "debug publishing; no counterpart",
-    "transform_tolerance": "TF timing; hinav's simulator has no TF delays",
-    "trans_stopped_velocity": "DWB's stopped check; hinav's goal checker uses position only",
-    "rot_stopped_velocity": "DWB's stopped check; hinav's goal checker uses position only",
-    "short_circuit_trajectory_evaluation": "DWB evaluation shortcut; hinav scores all samples",
-    "stateful": "DWB goal-checker latch; no counterpart",
-    "prune_plan": "hinav projects the robot on the global path instead of pruning it",
-    "prune_distance": "hinav projects the robot on the global path instead of pruning it",
-    "forward_prune_distance": "hinav projects the robot on the global path instead of pruning it",
-    "shorten_transformed_plan": "no counterpart",
-    "include_last_point": "hinav's rollouts always include the last point",
-    "linear_granularity": "hinav steps rollouts by time (planner.dwa.rollout_step), not distance",
-    "angular_granularity": "hinav steps rollouts by time (planner.dwa.rollout_step), not angle",
-    "discretize_by_time": "read to choose time_granularity; hinav always steps by time",
-    "trajectory_generator_name": "hinav has one trajectory generator (the DWA's arcs)",
-    "goal_checker_name": "hinav's goal checker is sim.goal_tolerance",
-    "min_speed_xy": "hinav samples speeds down to zero (no translational deadband)",
-    "min_speed_theta": "hinav samples yaw rates down to zero (no rotational deadband)",
-    "critics": "DWB critics; hinav's DWA scores with the paper's critics (planner.dwa.critics)",
-    "default_critic_namespaces": "DWB critics; no counterpart",
-    "xy_goal_tolerance": "DWB's legacy copy; hinav reads goal_checker.xy_goal_tolerance",
-    "yaw_goal_tolerance": "DWB's legacy copy; hinav reads goal_checker.yaw_goal_tolerance",
-}
 
 
 def _float(value: Any, path: str, source: str) -> float:
@@ -222,7 +207,7 @@ class _Mapper:
                         path, f"plugin {kind or '(none)'}: hinav maps {DWB_PLUGIN}'s parameters"
                     )
             else:
-                self.skip_leaves(value, path, _CONTROLLER_REASONS.get(key, "no counterpart"))
+                self.skip_leaves(value, path, CONTROLLER_REASONS.get(key, "no counterpart"))
 
     def skip_leaves(self, value: Any, path: str, why: str) -> None:
         for leaf, _ in _flatten(value, path):
@@ -320,7 +305,7 @@ class _Mapper:
             elif "." in key and key.split(".", 1)[0] in critic_names:
                 self.skip(path, "DWB critic parameter; hinav's DWA uses the paper's critics")
             else:
-                self.skip_leaves(value, path, _NO_COUNTERPART_DWB.get(key, "no counterpart"))
+                self.skip_leaves(value, path, NO_COUNTERPART_DWB.get(key, "no counterpart"))
 
     # ------------------------------------------------------------ costmaps
     def costmap(self, params: dict[str, Any], node: str) -> None:
@@ -353,13 +338,15 @@ class _Mapper:
                     conv = _int if key == "lethal_cost_threshold" else _bool
                     self.put(f"costmap.{key}", conv(value, path, src))
                 else:
-                    self.skip(path, _LOCAL_COSTMAP)
+                    self.skip(path, LOCAL_COSTMAP)
             elif isinstance(value, dict) and (key in plugins or "plugin" in value):
                 kind = str(value.get("plugin", ""))
                 if kind.endswith("InflationLayer") and is_global:
                     self.inflation(value, path)
                 elif kind.endswith("InflationLayer"):
-                    self.skip_leaves(value, path, _LOCAL_COSTMAP)
+                    self.skip_leaves(value, path, LOCAL_COSTMAP)
+                elif kind.endswith("ObstacleLayer") and is_global:
+                    self.obstacle_layer(value, path)
                 elif kind.endswith("StaticLayer") and is_global:
                     self.skip_leaves(
                         value, path, "hinav's global planner reads the scenario's world.map"
@@ -372,7 +359,7 @@ class _Mapper:
                         "from the scan directly",
                     )
             else:
-                self.skip_leaves(value, path, _COSTMAP_REASONS.get(key, "no counterpart"))
+                self.skip_leaves(value, path, COSTMAP_REASONS.get(key, "no counterpart"))
 
     def inflation(self, params: dict[str, Any], pre: str) -> None:
         src = self.source
@@ -390,43 +377,73 @@ class _Mapper:
             else:
                 self.skip_leaves(value, path, "no counterpart in hinav's inflation layer")
 
+    def obstacle_layer(self, params: dict[str, Any], pre: str) -> None:
+        """The global costmap's obstacle layer: its first observation source's ranges and
+        switches go to the replanning's rolling costmap."""
+        src = self.source
+        names = params.get("observation_sources", "")
+        sources = names.split() if isinstance(names, str) else []
+        for key, value in params.items():
+            path = f"{pre}.{key}"
+            if key in ("plugin", "observation_sources"):
+                continue
+            if isinstance(value, dict) and key in sources[:1]:
+                for sub, v in value.items():
+                    sub_path = f"{path}.{sub}"
+                    if sub in _OBSTACLE_RANGES:
+                        self.put(f"replanning.obstacle_layer.{sub}", _float(v, sub_path, src))
+                    elif sub in ("clearing", "marking", "inf_is_valid"):
+                        self.put(f"replanning.obstacle_layer.{sub}", _bool(v, sub_path, src))
+                    else:
+                        self.skip_leaves(v, sub_path, "no counterpart in hinav's obstacle layer")
+            elif isinstance(value, dict) and key in sources:
+                self.skip_leaves(value, path, "hinav's obstacle layer reads one source, the lidar")
+            elif key == "enabled" and _bool(value, path, src):
+                continue  # replanning.enabled switches it on
+            elif key == "combination_method" and value == 1:
+                continue  # the maximum, as hinav combines
+            else:
+                self.skip_leaves(value, path, "no counterpart in hinav's obstacle layer")
+
+    # ------------------------------------------------------------ planner_server
+    def planner_server(self, params: dict[str, Any]) -> None:
+        src = self.source
+        names = params.get("planner_plugins", [])
+        names = {str(n) for n in names} if isinstance(names, list) else set()
+        for key, value in params.items():
+            path = f"planner_server.{key}"
+            if key == "expected_planner_frequency":
+                f = _float(value, path, src)
+                if f < 0:
+                    raise InputError("must be >= 0 [Hz]", source=src, field=path)
+                if f > 0:
+                    self.put("replanning.period", 1.0 / f)
+                else:
+                    self.skip(path, "0 switches nav2's check off; replanning.period is kept")
+            elif isinstance(value, dict) and (key in names or "plugin" in value):
+                for sub, v in value.items():
+                    if sub == "allow_unknown":
+                        self.put("replanning.planner.allow_unknown", _bool(v, f"{path}.{sub}", src))
+                    elif sub != "plugin":
+                        self.skip_leaves(
+                            v, f"{path}.{sub}", "hinav's global planner: replanning.planner"
+                        )
+            else:
+                self.skip_leaves(value, path, PLANNER_REASONS.get(key, "no counterpart"))
+
+
+_OBSTACLE_RANGES = (
+    "obstacle_max_range",
+    "obstacle_min_range",
+    "raytrace_max_range",
+    "raytrace_min_range",
+)
+
 
 def _bool(value: Any, path: str, source: str) -> bool:
     if not isinstance(value, bool):
         raise InputError(f"expected true or false, got {value!r}", source=source, field=path)
     return value
-
-
-_LOCAL_COSTMAP = (
-    "hinav's local planner uses exact clearances to the scan points, not an inflated local "
-    "costmap (the robot's safety_margin keeps the distance)"
-)
-_CONTROLLER_REASONS = {
-    "use_sim_time": "ROS clock; hinav's simulator has its own clock",
-    "min_x_velocity_threshold": "odometry deadband; hinav uses the measured velocity as is",
-    "min_y_velocity_threshold": "odometry deadband; hinav uses the measured velocity as is",
-    "min_theta_velocity_threshold": "odometry deadband; hinav uses the measured velocity as is",
-    "failure_tolerance": "hinav's tracker owns its fallback policy",
-    "speed_limit_topic": "ROS plumbing; no counterpart",
-    "odom_topic": "ROS plumbing; see `hinav ros2` topics",
-    "enable_stamped_cmd_vel": "ROS plumbing; `hinav ros2` publishes geometry_msgs/Twist",
-}
-_COSTMAP_REASONS = {
-    "use_sim_time": "ROS clock; hinav's simulator has its own clock",
-    "update_frequency": "hinav updates its obstacle view every control cycle",
-    "publish_frequency": "ROS plumbing; no counterpart",
-    "global_frame": "ROS frame; hinav works in the world frame",
-    "robot_base_frame": "ROS frame; hinav works in the world frame",
-    "rolling_window": "hinav's local clearance grid is always centred on the robot",
-    "width": "hinav's local clearance grid spans the DWA's rollouts",
-    "height": "hinav's local clearance grid spans the DWA's rollouts",
-    "resolution": "hinav's local clearance grid: planner.dwa.field_resolution",
-    "plugins": "read to find the layers",
-    "footprint_padding": "hinav keeps robot.safety_margin from obstacles instead of padding",
-    "always_send_full_costmap": "ROS plumbing; no counterpart",
-    "transform_tolerance": "TF timing; hinav's simulator has no TF delays",
-    "unknown_cost_value": "hinav keeps nav2's unknown value (255)",
-}
 
 
 def map_nav2_params(data: Any, *, source: str = "nav2 params") -> tuple[dict[str, Any], list[str]]:
@@ -453,6 +470,8 @@ def map_nav2_params(data: Any, *, source: str = "nav2 params") -> tuple[dict[str
             continue
         if node == "controller_server":
             m.controller_server(params)
+        elif node == "planner_server":
+            m.planner_server(params)
         else:
             m.costmap(params, node)
     for node in data:

@@ -75,8 +75,9 @@ class ReplanningConfig(Config):
         description="... and by more than this share of the current one's cost [-].",
     )
     planner: GlobalPlannerConfig = Field(
-        default_factory=GlobalPlannerConfig,
-        description="The global planner (allow_unknown: unknown cells are traversable).",
+        default_factory=lambda: GlobalPlannerConfig(search="astar"),
+        description="The global planner (allow_unknown: unknown cells are traversable; the "
+        "compiled A* by default, to keep the cycle short).",
     )
     costmap: InflationConfig = Field(
         default_factory=InflationConfig,

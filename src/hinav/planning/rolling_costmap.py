@@ -68,7 +68,7 @@ from hinav.planning.costmap import (
     inflation_cost,
     static_costs,
 )
-from hinav.planning.global_planner import _crossings
+from hinav.planning.smoothing import grid_crossings
 
 HIT_NUDGE = 1e-3
 """[m] A return's point is moved this far along its beam, into the obstacle's cell."""
@@ -188,8 +188,8 @@ def _pieces(u0: float, v0: float, u1: FloatArray, v1: FloatArray) -> tuple[IntAr
     if m == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     ua, va = np.full(m, u0), np.full(m, v0)
-    seg_x, t_x = _crossings(ua, np.asarray(u1, dtype=float))
-    seg_y, t_y = _crossings(va, np.asarray(v1, dtype=float))
+    seg_x, t_x = grid_crossings(ua, np.asarray(u1, dtype=float))
+    seg_y, t_y = grid_crossings(va, np.asarray(v1, dtype=float))
     ids = np.arange(m)
     seg = np.concatenate([ids, ids, seg_x, seg_y])
     t = np.concatenate([np.zeros(m), np.ones(m), t_x, t_y])

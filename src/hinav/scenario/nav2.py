@@ -45,6 +45,10 @@ def load_scenario_with_nav2(
     if not isinstance(raw, dict):
         raise InputError("a scenario file must be a YAML mapping", source=path)
     data, adjust = overlay(raw, mapped, planner=planner, planner_keys=PlannerSpec.parameters_of)
+    if mapped.get("costmap") and isinstance(data.get("replanning", {}), dict):
+        section = dict(data.get("replanning", {}))  # its rolling costmap inflates alike
+        section["costmap"] = {**dict(section.get("costmap") or {}), **mapped["costmap"]}
+        data["replanning"] = section
     src = f"{path} + {nav2_file}"
     spec = validate(ScenarioSpec, data, source=src)
     scn = build_scenario(spec, source=path)

@@ -43,6 +43,15 @@ cycle); ``f_ps`` -> ``path_smoothness``; ``f_vs`` -> ``velocity_smoothness``.
 
 Methods: :func:`~hinav.bench.profiles.stacks` without a robot profile (the scenario's,
 the paper's robot). The report tabulates MRPB's six metrics per method.
+
+Every method replans its global path on what the lidar sees (:mod:`hinav.nav.replanning`,
+``MrpbTests(replanning=False)`` for the plan-once behaviour of suite version 2): a rolling
+costmap on the prior map with nav2's obstacle layer, marking and clearing out to the
+lidar's 5 m (nav2's defaults, 2.5 m and 3 m, see the walls of the unknown rooms too late:
+the route flips between ways through walls not yet marked), replanned every second and at
+once when the planning layer reports the path blocked. In the partially-unknown scenes
+the prior lacks walls that block its first route; without replanning the robot gets stuck
+in front of them. (six_people has no map: nothing to replan on.)
 """
 
 from __future__ import annotations
@@ -113,10 +122,11 @@ class MrpbTests:
     """
 
     name: str = "mrpb"
-    version: int = 2  # 2: the dynamic scenes are trials too
+    version: int = 3  # 2: the dynamic scenes are trials too; 3: global replanning on
     scenes: tuple[str, ...] | None = None
     resolution: str = "10cm"
     profile: str = "paper"
+    replanning: bool = True
 
     def params(self) -> dict[str, Any]:
         return {
@@ -124,6 +134,18 @@ class MrpbTests:
             "resolution": self.resolution,
             "profile": self.profile,
             "robot": PROFILES[self.profile].robot,
+            "replanning": self.replanning_section(),
+        }
+
+    def replanning_section(self) -> dict[str, Any]:
+        """The scenarios' ``replanning:`` section (module docstring): on, with the
+        obstacle layer marking and clearing out to the lidar's range."""
+        if not self.replanning:
+            return {"enabled": False}
+        reach = float(PROFILES[self.profile].sensor["lidar"]["range"])
+        return {
+            "enabled": True,
+            "obstacle_layer": {"obstacle_max_range": reach, "raytrace_max_range": reach},
         }
 
     def tests(self) -> list[mrpb.MrpbTest]:
@@ -163,6 +185,7 @@ class MrpbTests:
             "goal": [round(float(v), 6) for v in t.goal[:2]],
             "world": world,
             "sim": {"dt": 0.02, "control_period": 0.1, "max_time": 600.0, "goal_tolerance": 0.2},
+            "replanning": self.replanning_section(),
             "seed": int(seed),
         }
 
