@@ -197,6 +197,9 @@ def test_a_wall_unknown_to_the_prior_makes_the_robot_replan_and_reach_the_goal(
     assert blocked[k] > 0 and plans[k + 1] == plans[k] + 1
     # and the new path is handed over as the first: a new reference version
     assert np.any(np.diff(np.asarray(log["ref_version"])) > 0)
+    again = run_episode(scn, planner="improved-dwa", controller="adaptive-mpc")
+    for column in ("x", "y", "yaw", "global_plans", "global_replans"):  # seeded: bit for bit
+        np.testing.assert_array_equal(again.log[column], log[column])
 
 
 def test_replanning_off_leaves_the_first_path(tmp_path: FsPath) -> None:
