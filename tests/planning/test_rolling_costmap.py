@@ -164,3 +164,40 @@ def test_bad_ranges_are_one_line_input_errors() -> None:
         validate(ObstacleLayerConfig, {"obstacle_min_range": 3.0})
     with pytest.raises(InputError, match="raytrace_max_range"):
         validate(ObstacleLayerConfig, {"raytrace_max_range": -1.0})
+
+
+def test_rays_past_the_map_edge_clear_the_same_cells_on_the_map() -> None:
+    angles = list(np.linspace(-np.pi, np.pi, 37))
+    ranges = [np.inf] * 37
+    cfg = ObstacleLayerConfig(raytrace_max_range=30.0)
+    small = trace_scan(scan(0.55, 0.75, angles, ranges, rmax=30.0), RES, (0.0, 0.0), (20, 20), cfg)
+    big = trace_scan(
+        scan(10.55, 10.75, angles, ranges, rmax=30.0), RES, (10.0, 10.0), (400, 400), cfg
+    )
+    on_map = (big.clear_rows < 20) & (big.clear_cols < 20)
+    assert cells(small.clear_rows, small.clear_cols) == cells(
+        big.clear_rows[on_map], big.clear_cols[on_map]
+    )
+    assert len(small.clear_rows) < 0.2 * len(big.clear_rows)  # traced no farther than the map
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_ray_tracing_clears_the_numpy_cells(seed: int) -> None:
+    from hinav.core.compiled import use_compiled
+
+    rng = np.random.default_rng(seed)
+    cfg = ObstacleLayerConfig(
+        obstacle_max_range=3.0, raytrace_max_range=4.0, raytrace_min_range=0.3
+    )
+    for _ in range(10):
+        angles = np.linspace(-np.pi, np.pi, 181)
+        ranges = np.where(rng.random(181) < 0.4, np.inf, rng.uniform(0.1, 6.0, 181))
+        ranges[::17] = 1.0  # some returns exactly a whole number of cells away
+        x, y = (float(v) for v in np.round(rng.uniform(0.5, 3.5, 2), rng.integers(1, 4)))
+        s = scan(x, y, list(angles), list(ranges), rmax=5.0)
+        with use_compiled(False):
+            ref = trace_scan(s, RES, (0.0, 0.0), (40, 40), cfg)
+        got = trace_scan(s, RES, (0.0, 0.0), (40, 40), cfg)
+        np.testing.assert_array_equal(got.clear_rows, ref.clear_rows)
+        np.testing.assert_array_equal(got.clear_cols, ref.clear_cols)
+        assert len(ref.clear_rows) > 100

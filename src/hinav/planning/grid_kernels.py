@@ -245,3 +245,64 @@ def trace_segments(
                 break  # the caller needs neither its cost nor its peak then
             t_prev = t_cur
     return hits, cost, peak
+
+
+@_jit
+def trace_rays(
+    u0: float, v0: float, u1: Any, v1: Any, reach: Any, h: int, w: int, min_range: float
+) -> Any:  # pragma: no cover - compiled
+    """The cells of an ``(h, w)`` grid that the segments from ``(u0, v0)`` to ``(u1[b],
+    v1[b])`` (grid units, ``(B,)``, ``reach`` [m] long) pass through, but each segment's
+    last cell, cells it only touches at a corner, cells off the grid, and cells whose piece
+    of segment has its middle nearer than ``min_range`` [m]: ``(rows, cols)``, as the
+    numpy form in :func:`hinav.planning.rolling_costmap.trace_scan` gives them."""
+    fa_u, fa_v = math.floor(u0), math.floor(v0)
+    total = 0
+    for b in range(len(u1)):
+        total += abs(math.floor(u1[b]) - fa_u) + abs(math.floor(v1[b]) - fa_v) + 1
+    rows = np.empty(total, dtype=np.int64)
+    cols = np.empty(total, dtype=np.int64)
+    n = 0
+    for b in range(len(u1)):
+        ub, vb = u1[b], v1[b]
+        nx = abs(math.floor(ub) - fa_u)
+        ny = abs(math.floor(vb) - fa_v)
+        ix = 0
+        iy = 0
+        end_done = False
+        t_prev = 0.0
+        while True:  # the crossings in order along the segment (ties: end, x, y)
+            best = np.inf
+            pick = -1
+            if not end_done:
+                best = 1.0
+                pick = 0
+            if ix < nx:
+                tx = _crossing_t(u0, ub, fa_u, ix)
+                if tx < best:
+                    best = tx
+                    pick = 1
+            if iy < ny:
+                ty = _crossing_t(v0, vb, fa_v, iy)
+                if ty < best:
+                    best = ty
+                    pick = 2
+            if pick == -1:
+                break
+            if pick == 0:
+                end_done = True
+            elif pick == 1:
+                ix += 1
+            else:
+                iy += 1
+            t_cur = best
+            if t_cur - t_prev > 1e-12 and t_cur < 1.0:
+                tm = 0.5 * (t_prev + t_cur)
+                r = math.floor(v0 + tm * (vb - v0))
+                c = math.floor(u0 + tm * (ub - u0))
+                if 0 <= r < h and 0 <= c < w and tm * reach[b] >= min_range:
+                    rows[n] = r
+                    cols[n] = c
+                    n += 1
+            t_prev = t_cur
+    return rows[:n], cols[:n]

@@ -18,11 +18,13 @@ static layer, an obstacle layer and an inflation layer would:
      nav2's order: a cell one beam hits stays marked when another beam passes through it.
 
    The cells a beam crosses are those its segment passes through (an exact grid
-   traversal, all beams at once with numpy, where nav2 draws a Bresenham line from cell
-   to cell): at a grazing angle along a wall, Bresenham's line from the sensor's cell
-   to the return's cell steps into the wall's cells before the return's and clears them,
-   and the wall gets holes the planner would go through; the exact traversal clears only
-   cells the beam really crossed;
+   traversal, where nav2 draws a Bresenham line from cell to cell): at a grazing angle
+   along a wall, Bresenham's line from the sensor's cell to the return's cell steps into
+   the wall's cells before the return's and clears them, and the wall gets holes the
+   planner would go through; the exact traversal clears only cells the beam really
+   crossed. No beam is traced farther than a cell past the map's edge. All beams at once
+   with numpy, or, with the compiled kernels on, the loop
+   :func:`hinav.planning.grid_kernels.trace_rays` (the same cells);
 3. the master grid: the static costs combined with the obstacle layer by nav2's default
    ``combination_method`` (maximum): an obstacle-layer cell overrides the static one
    where it is higher or where the static one is unknown, and ``NO_INFORMATION`` in the
@@ -53,6 +55,7 @@ from scipy.ndimage import distance_transform_edt
 
 from hinav._types import BoolArray, FloatArray, IntArray
 from hinav.config import Bool, Config, NonNegFloat, PosFloat
+from hinav.core.compiled import load_kernels
 from hinav.core.lidar import Scan
 from hinav.core.models import Footprint
 from hinav.core.world import OccupancyGrid
@@ -161,15 +164,23 @@ def trace_scan(
         length = np.minimum(np.where(hit, ranges, scan.range_max)[rays], config.raytrace_max_range)
         reach = length + np.where(hit[rays] & (length == ranges[rays]), HIT_NUDGE, 0.0)
         u0, v0 = (sx - origin[0]) / resolution, (sy - origin[1]) / resolution
+        if 0.0 <= u0 <= w and 0.0 <= v0 <= h:  # trace no farther than a cell past the map
+            edge = _to_edge(u0, v0, cos[rays], sin[rays], w, h) * resolution
+            reach = np.minimum(reach, edge + resolution)
         u1 = u0 + reach * cos[rays] / resolution
         v1 = v0 + reach * sin[rays] / resolution
-        beam, tm = _pieces(u0, v0, u1, v1)
-        rows = np.floor(v0 + tm * (v1[beam] - v0)).astype(np.int64)
-        cols = np.floor(u0 + tm * (u1[beam] - u0)).astype(np.int64)
-        keep = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
-        if config.raytrace_min_range > 0:
+        kernels = load_kernels("hinav.planning.grid_kernels")
+        if kernels is not None:
+            clear_r, clear_c = kernels.trace_rays(
+                u0, v0, u1, v1, reach, h, w, float(config.raytrace_min_range)
+            )
+        else:
+            beam, tm = _pieces(u0, v0, u1, v1)
+            rows = np.floor(v0 + tm * (v1[beam] - v0)).astype(np.int64)
+            cols = np.floor(u0 + tm * (u1[beam] - u0)).astype(np.int64)
+            keep = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
             keep &= tm * reach[beam] >= config.raytrace_min_range
-        clear_r, clear_c = rows[keep], cols[keep]
+            clear_r, clear_c = rows[keep], cols[keep]
     mark_r, mark_c = empty, empty
     if config.marking:
         marks = hit & (ranges >= config.obstacle_min_range) & (ranges <= config.obstacle_max_range)
@@ -178,6 +189,15 @@ def trace_scan(
         keep = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
         mark_r, mark_c = rows[keep], cols[keep]
     return ScanCells(clear_r, clear_c, mark_r, mark_c)
+
+
+def _to_edge(u0: float, v0: float, c: FloatArray, s: FloatArray, w: int, h: int) -> FloatArray:
+    """Distance [cells] from ``(u0, v0)`` inside ``[0, w] x [0, h]`` (grid units) along
+    the directions ``(c, s)`` ``(B,)`` to the box's edge."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(c > 0, (w - u0) / c, np.where(c < 0, -u0 / c, np.inf))
+        ty = np.where(s > 0, (h - v0) / s, np.where(s < 0, -v0 / s, np.inf))
+    return np.asarray(np.minimum(tx, ty))
 
 
 def _pieces(u0: float, v0: float, u1: FloatArray, v1: FloatArray) -> tuple[IntArray, FloatArray]:
@@ -193,7 +213,7 @@ def _pieces(u0: float, v0: float, u1: FloatArray, v1: FloatArray) -> tuple[IntAr
     ids = np.arange(m)
     seg = np.concatenate([ids, ids, seg_x, seg_y])
     t = np.concatenate([np.zeros(m), np.ones(m), t_x, t_y])
-    order = np.argsort(2.0 * seg + t, kind="stable")  # by segment, then along it
+    order = np.lexsort((t, seg))  # by segment, then along it (ties: start, end, x, y)
     seg, t = seg[order], t[order]
     same = seg[:-1] == seg[1:]
     p_seg, t0, t1 = seg[:-1][same], t[:-1][same], t[1:][same]
