@@ -4,11 +4,11 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.hinav-installed
-EXTRAS ?= dev,dask,bag,gym,animate,ros2,docs
+EXTRAS ?= dev,dask,bag,gym,animate,ros2,docs,tune
 # the tested dependency set (CPython 3.11, Linux x86_64): `make setup` and `make
 # wheel-check` install with it; `make lock` regenerates it (see the README, "Install")
 CONSTRAINTS := constraints.txt
-LOCK_EXTRAS := dev dask bag gym animate ros2 docs release
+LOCK_EXTRAS := dev dask bag gym animate ros2 docs release tune
 UV_VERSION  := 0.13.15
 # pytest processes per tier (pytest-xdist); JOBS=0 runs in this process
 JOBS   ?= 2
