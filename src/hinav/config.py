@@ -4,6 +4,10 @@ Each component has one frozen, keyword-only pydantic model whose fields carry a
 description with their unit. Scenario and parameter files map onto these models one to
 one: an unknown key, a wrong type (a string where a number belongs, a float where an
 integer belongs) or a non-finite number is an error that names its path.
+
+A numeric field may carry the range ``hinav tune`` searches it in, when its declared
+bounds (``ge``/``gt``/``le``/``lt``) are missing or too wide to search:
+``Field(0.4, json_schema_extra=tune_range(0.0, 1.0))`` (see :func:`tune_range`).
 """
 
 from __future__ import annotations
@@ -28,6 +32,27 @@ Bool = Annotated[bool, Strict()]
 Str = Annotated[str, Strict()]
 Vec2 = tuple[Float, Float]
 Pose2 = tuple[Float, Float, Float]
+
+
+TUNE_KEY = "tune"
+"""The ``json_schema_extra`` key a field's tuning range is kept under."""
+
+
+def tune_range(low: float, high: float, *, log: bool = False) -> dict[str, Any]:
+    """The ``json_schema_extra`` of a field that ``hinav tune`` searches in ``[low, high]``.
+
+    Args:
+        low: Lowest value searched, in the field's unit.
+        high: Highest value searched (> ``low``).
+        log: Search on a log scale (``low`` must then be > 0).
+
+    Returns:
+        ``{"tune": {"low": low, "high": high, "log": log}}`` (it also shows in the
+        model's JSON schema). For a tuple field the range holds for each element.
+    """
+    if not low < high or (log and low <= 0.0):
+        raise ValueError(f"bad tuning range [{low}, {high}] (log={log})")
+    return {TUNE_KEY: {"low": float(low), "high": float(high), "log": bool(log)}}
 
 
 class Config(BaseModel):

@@ -29,6 +29,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"sim"}),
     frozenset({"viz"}),  # figures, animations, bags
     frozenset({"bench", "ros2", "gym"}),  # applications
+    frozenset({"tune"}),  # parameter studies on the benchmark harness
     frozenset({"cli"}),
 )
 LAYER_OF = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}

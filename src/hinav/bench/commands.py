@@ -134,6 +134,13 @@ def bench(
     write_report: Annotated[
         bool, typer.Option("--report/--no-report", help="Write summary.json, report.md, figures.")
     ] = True,
+    params: Annotated[
+        FsPath | None,
+        typer.Option(
+            help="Merge a parameter overlay (planner:/controller: sections, e.g. the best.yaml "
+            "of `hinav tune`) into every method whose planner or controller it is for."
+        ),
+    ] = None,
 ) -> None:
     """Run a benchmark suite into DIR/results.sqlite, then write its report.
 
@@ -163,6 +170,12 @@ def bench(
         suites = resolve_suites(suite if worlds is None else f"{suite}[{worlds}]")
         if methods is not None:
             suites = select_methods(suites, methods)
+        if params is not None:
+            from hinav.bench.suite import apply_overlay
+            from hinav.scenario.overlay import load_overlay
+
+            suites, took = apply_overlay(suites, load_overlay(params))
+            console.print(f"--params {params}: merged into {', '.join(took)}")
         require_safety(suites, seed if isinstance(seed, int) and seed >= 0 else 0)
         out_dir = out if out is not None else FsPath("out") / "bench" / suite
         result = run_suite(  # SIGTERM unwinds as Ctrl-C does (hinav.cli.main)

@@ -474,13 +474,14 @@ class Store:
         return {(str(m), int(t)): (str(h), str(s)) for m, t, h, s in cur.fetchall()}
 
     @_reading
-    def records(self, suite: str | None = None) -> list[TrialRecord]:
-        """Stored trials (without logs), ordered by suite, method, trial."""
+    def records(self, suite: str | None = None, method: str | None = None) -> list[TrialRecord]:
+        """Stored trials (without logs) of ``suite`` (and ``method``; default: all),
+        ordered by suite, method, trial."""
         sql = f"SELECT {', '.join(TRIAL_COLUMNS)} FROM trials"
-        args: tuple[Any, ...] = ()
-        if suite is not None:
-            sql += " WHERE suite = ?"
-            args = (suite,)
+        where = [(col, v) for col, v in (("suite", suite), ("method", method)) if v is not None]
+        args: tuple[Any, ...] = tuple(v for _, v in where)
+        if where:
+            sql += " WHERE " + " AND ".join(f"{col} = ?" for col, _ in where)
         sql += " ORDER BY suite, method, trial"
         out = []
         for row in self._db.execute(sql, args).fetchall():

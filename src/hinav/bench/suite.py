@@ -44,6 +44,7 @@ from hinav import __version__ as HINAV_VERSION
 from hinav.config import validate
 from hinav.errors import InputError
 from hinav.registry import Registry
+from hinav.scenario.overlay import Overlay, merged_params
 from hinav.scenario.spec import Scenario, ScenarioSpec, build_scenario
 
 if TYPE_CHECKING:
@@ -104,6 +105,36 @@ class Method:
     controller_params: Mapping[str, Any] = field(default_factory=dict)
     scenario: Mapping[str, Any] = field(default_factory=dict)
 
+    def with_overlay(self, overlay: Overlay, *, name: str | None = None) -> Method:
+        """This method with ``overlay``'s sections for its planner and controller merged
+        into its parameters (:func:`hinav.scenario.overlay.deep_merge`); a section for
+        another component is left out. ``name``: the new method's name (default: the same).
+        """
+        from dataclasses import replace
+
+        merged: dict[str, dict[str, Any]] = {}
+        for section, own, params in (
+            ("planner", self.planner, self.planner_params),
+            ("controller", self.controller, self.controller_params),
+        ):
+            if overlay.name(section) in (None, own):
+                merged[section] = merged_params(overlay, section, own, params)
+            else:
+                merged[section] = dict(params)
+        return replace(
+            self,
+            name=self.name if name is None else name,
+            planner_params=merged["planner"],
+            controller_params=merged["controller"],
+        )
+
+    def takes(self, overlay: Overlay) -> bool:
+        """Whether some section of ``overlay`` is for this method's planner or controller."""
+        return any(
+            overlay.params(section) and overlay.name(section) in (None, own)
+            for section, own in (("planner", self.planner), ("controller", self.controller))
+        )
+
     def config(self) -> dict[str, Any]:
         """The JSON-ready configuration (what the config hash covers)."""
         out = {
@@ -157,6 +188,10 @@ Comparisons = Callable[[dict[str, Any]], list["Comparison"]]
 """The relative changes the paper quotes for a suite, from its ``summary.json`` entry."""
 FigureFn = Callable[["Store", FsPath], "Figure"]
 """Draws one report figure from the store into a directory."""
+AnalyticFn = Callable[[Method, int, int], tuple[str, dict[str, Any]]]
+"""An analytic stand-in for an episode: ``(method, trial, seed) -> (status, metrics)``."""
+SplitFn = Callable[["Suite"], tuple["Suite", "Suite"]]
+"""A suite's tuning and held-back parts: ``suite -> (tuning, held_back)``."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -185,6 +220,12 @@ class Suite:
         datasets: The public datasets it reads (:data:`hinav.io.datasets.DATASETS` names);
             ``hinav bench`` refuses to start (exit 2, naming the extra to install) while
             one is not found.
+        split: Its tuning and held-back parts for ``hinav tune`` (BARN: the challenge's 50
+            test worlds are held back), or ``None``: the held-back worlds are drawn under
+            another seed (:mod:`hinav.tune.split`).
+        analytic: Computes an episode's status and metrics from the method's parameters
+            instead of simulating it (a toy suite that checks the tuner and the harness in
+            milliseconds), or ``None``: the closed loop.
     """
 
     name: str
@@ -200,6 +241,8 @@ class Suite:
     comparisons: Comparisons | None = None
     figures: tuple[FigureFn, ...] = ()
     datasets: tuple[str, ...] = ()
+    split: SplitFn | None = None
+    analytic: AnalyticFn | None = None
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.methods]
@@ -253,6 +296,36 @@ GROUPS: Registry[tuple[str, ...]] = Registry("suite group")
 """Names that stand for several suites (``hinav bench all``)."""
 
 
+def apply_overlay(suites: Sequence[Suite], overlay: Overlay) -> tuple[list[Suite], list[str]]:
+    """``suites`` with ``overlay`` merged into each method it is for
+    (:meth:`Method.with_overlay`), and the ``suite/method`` names that took it.
+
+    Raises:
+        InputError: No method of any of the suites takes a section of the overlay.
+    """
+    from dataclasses import replace
+
+    out: list[Suite] = []
+    took: list[str] = []
+    for suite in suites:
+        methods = []
+        for m in suite.methods:
+            if m.takes(overlay):
+                methods.append(m.with_overlay(overlay))
+                took.append(f"{suite.name}/{m.name}")
+            else:
+                methods.append(m)
+        out.append(replace(suite, methods=tuple(methods)))
+    if not took:
+        wanted = " + ".join(n or "any" for n in (overlay.planner_name, overlay.controller_name))
+        raise InputError(
+            f"no method of {', '.join(s.name for s in suites)} uses its components ({wanted})",
+            source=overlay.source,
+            field="--params",
+        )
+    return out, took
+
+
 def require_safety(suites: Sequence[Suite], seed: int = 0) -> None:
     """Refuse a benchmark that would run a method without the safety layer.
 
@@ -300,13 +373,16 @@ def require_datasets(suites: Sequence[Suite]) -> None:
 __all__ = [
     "GROUPS",
     "SUITES",
+    "AnalyticFn",
     "Comparisons",
     "ExtraMetrics",
     "FigureFn",
     "Method",
     "ReportSection",
+    "SplitFn",
     "Suite",
     "WorldGenerator",
+    "apply_overlay",
     "require_datasets",
     "require_safety",
     "stack",

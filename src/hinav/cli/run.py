@@ -6,7 +6,7 @@ import json
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path as FsPath
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -65,6 +65,13 @@ def run(
     fps: Annotated[
         float, typer.Option(min=0.1, help="Animation frames per second of simulation time.")
     ] = 5.0,
+    params: Annotated[
+        FsPath | None,
+        typer.Option(
+            help="Merge a parameter overlay (planner:/controller: sections, e.g. the "
+            "best.yaml of `hinav tune`) onto the scenario's stack parameters."
+        ),
+    ] = None,
 ) -> None:
     """Run one episode; write metrics.json, log.npz/log.csv, timing.npz and trajectory.png."""
     from hinav.scenario.spec import load_scenario
@@ -88,14 +95,21 @@ def run(
         writable_dir(out_dir, "--out")
         if bag is not None:
             writable_file(bag, "--bag")
-        planner_params = None
+        planner_params: dict[str, Any] | None = None
+        controller_params: dict[str, Any] | None = None
+        if params is not None:
+            from hinav.scenario.overlay import load_overlay, stack_params
+
+            planner, controller, planner_params, controller_params = stack_params(
+                scn, load_overlay(params), planner=planner, controller=controller
+            )
         if subgoal is not None:
             from hinav.planning.subgoal import SUBGOALS
 
             if subgoal not in SUBGOALS:
                 known = " or ".join(SUBGOALS.names())
                 raise InputError(f"must be {known}, not {subgoal!r}", field="--subgoal")
-            planner_params = {"subgoal": subgoal}
+            planner_params = {**(planner_params or {}), "subgoal": subgoal}
         with _episode_progress(scn.spec.sim.max_time, enabled=not quiet) as on_cycle:
             result = run_episode(
                 scn,
@@ -104,6 +118,7 @@ def run(
                 seed=seed,
                 trace=trace,
                 planner_params=planner_params,
+                controller_params=controller_params,
                 on_cycle=on_cycle,
             )
     except InputError as exc:
@@ -114,6 +129,8 @@ def run(
         result.log.meta["scenario_source"] = str(FsPath(scn.source).resolve())
     if nav2_params is not None:
         result.log.meta["nav2_params"] = str(nav2_params.resolve())
+    if params is not None:
+        result.log.meta["params"] = str(params.resolve())
     _clear_run_outputs(out_dir)  # a run's directory holds exactly one run
     from hinav import __version__
 

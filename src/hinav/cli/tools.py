@@ -248,6 +248,8 @@ def perf(
 
 from hinav.bench.commands import bench as _bench  # noqa: E402
 from hinav.bench.commands import report as _report  # noqa: E402
+from hinav.tune.commands import tune as _tune  # noqa: E402
 
 app.command("bench")(_bench)
 app.command("report")(_report)
+app.command("tune")(_tune)

@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt
+from hinav.config import Bool, Config, NonNegFloat, PosFloat, PosInt, tune_range
 from hinav.planning.critics import CRITICS, PRESETS, CriticParams
 
 MAX_SAMPLES = 200
@@ -82,7 +82,10 @@ class DWAConfig(Config):
     v_samples: PosInt = Field(20, le=MAX_SAMPLES, description="Samples of v in the window [-].")
     w_samples: PosInt = Field(20, le=MAX_SAMPLES, description="Samples of omega in the window [-].")
     predict_time: PosFloat = Field(
-        3.0, le=MAX_PREDICT_TIME, description="Prediction time of each rollout [s]."
+        3.0,
+        le=MAX_PREDICT_TIME,
+        description="Prediction time of each rollout [s].",
+        json_schema_extra=tune_range(1.0, 6.0),
     )
     rollout_step: PosFloat = Field(
         0.1, ge=0.005, description="Integration step of the rollouts [s]."

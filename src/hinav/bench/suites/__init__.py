@@ -23,7 +23,9 @@ paper's table beside our figures) and its figures, and ends with one
 * ``crossing`` (:mod:`.crossing`): people crossing an aisle back and forth at walking
   speeds, reactive and oblivious, for yielding (``yield_s``); ``scene-2-walking`` and
   ``aisle-walking`` (:mod:`.aisle_walking`): Scene II and the default aisle with their person
-  at 1.0-1.4 m/s.
+  at 1.0-1.4 m/s;
+* ``tune-toy`` (:mod:`.tune_toy`): analytic episodes of two parameters with a known
+  optimum, for checking ``hinav tune`` in seconds.
 
 ``hinav bench all`` runs the group ``all`` (:data:`PAPER_SUITES`). Adding a suite: a new
 module here and one import line below.
@@ -53,6 +55,7 @@ from hinav.bench.suites import (  # the suites register themselves on import
     scene_2,
     smoke,
     soak,
+    tune_toy,
 )
 from hinav.bench.suites.paper_planning import CorridorGrid, RandomRouteWorld, corridor_exists
 from hinav.bench.suites.scene_1 import GapScene, through_gap
@@ -179,5 +182,6 @@ __all__ = [
     "suite_table",
     "through_gap",
     "trial_seed",
+    "tune_toy",
     "world_rng",
 ]

@@ -165,6 +165,28 @@ def select_barn(suite: Suite, text: str) -> Suite:
     return replace(suite, generator=replace(gen, worlds=worlds), default_trials=len(worlds))
 
 
+def split_barn(suite: Suite) -> tuple[Suite, Suite]:
+    """``hinav tune``'s split: the selected worlds that are not among the challenge's 50
+    test worlds (those of the organisers' DWA log, 0, 6, ..., 294) to tune on, and the
+    selected test worlds held back; they are never tuned on.
+
+    Raises:
+        InputError: The selection leaves one of the two parts empty.
+    """
+    gen = suite.generator
+    assert isinstance(gen, BarnWorlds)
+    test = _dwa_worlds()
+    tune = tuple(w for w in gen.worlds if w not in test)
+    held = tuple(w for w in gen.worlds if w in test)
+    if not tune or not held:
+        part = "tuning" if not tune else "held-back (the 50 test worlds)"
+        raise InputError(f"the world selection leaves no {part} world", field="SUITE")
+    return (
+        replace(suite, generator=replace(gen, worlds=tune), default_trials=len(tune)),
+        replace(suite, generator=replace(gen, worlds=held), default_trials=len(held)),
+    )
+
+
 def _world_of(scenario: Scenario) -> int:
     return int(scenario.name.rsplit("-", 1)[1])
 
@@ -321,6 +343,7 @@ SUITES.register("barn")(
         select=select_barn,
         report=barn_report,
         datasets=("barn",),
+        split=split_barn,
     )
 )
 
@@ -333,4 +356,5 @@ __all__ = [
     "barn_report",
     "parse_worlds",
     "select_barn",
+    "split_barn",
 ]

@@ -65,7 +65,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
-from hinav.config import Config, PosFloat
+from hinav.config import Config, PosFloat, tune_range
 from hinav.control.mpc.compiled import kernels
 from hinav.core.path import Path
 
@@ -193,10 +193,24 @@ def control_horizon(np_: int, mu: float) -> int:
 class AdaptationConfig(Config):
     """Parameters of the curvature-adaptive reference point and horizons."""
 
-    kappa1: PosFloat = Field(0.02, description="kappa_1: threshold and decay step of d_f [m].")
-    kappa2: PosFloat = Field(0.4, description="kappa_2: gain on the curvature change [m^2].")
-    lookahead_min: PosFloat = Field(0.15, description="d_fmin: minimum look-ahead [m].")
-    lookahead_max: PosFloat = Field(0.6, description="d_fmax: maximum look-ahead [m].")
+    kappa1: PosFloat = Field(
+        0.02,
+        description="kappa_1: threshold and decay step of d_f [m].",
+        json_schema_extra=tune_range(0.002, 0.2, log=True),
+    )
+    kappa2: PosFloat = Field(
+        0.4,
+        description="kappa_2: gain on the curvature change [m^2].",
+        json_schema_extra=tune_range(0.04, 4.0, log=True),
+    )
+    lookahead_min: PosFloat = Field(
+        0.15,
+        description="d_fmin: minimum look-ahead [m].",
+        json_schema_extra=tune_range(0.05, 0.4),
+    )
+    lookahead_max: PosFloat = Field(
+        0.6, description="d_fmax: maximum look-ahead [m].", json_schema_extra=tune_range(0.4, 1.5)
+    )
     lookahead_reset: PosFloat | None = Field(
         None, description="d_f after a reference switch [m]; None: lookahead_min."
     )

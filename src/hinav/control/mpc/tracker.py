@@ -70,7 +70,16 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
-from hinav.config import Config, NonNegFloat, PosFloat, PosInt, Str, UnitFloat, validate
+from hinav.config import (
+    Config,
+    NonNegFloat,
+    PosFloat,
+    PosInt,
+    Str,
+    UnitFloat,
+    tune_range,
+    validate,
+)
 from hinav.control.mpc import casadi_backend as _casadi_backend  # noqa: F401  (registers)
 from hinav.control.mpc import osqp_backend as _osqp_backend  # noqa: F401  (registers)
 from hinav.control.mpc.adaptive import AdaptationConfig, AdaptiveStep, adapt
@@ -112,10 +121,14 @@ class MPCConfig(Config):
         default_factory=dict, description="Options of the backend (its own model) [-]."
     )
     state_weights: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = Field(
-        (0.8, 0.8, 0.8), description="Diagonal of Q on (x, y, yaw) (Table 1: 0.8) [-]."
+        (0.8, 0.8, 0.8),
+        description="Diagonal of Q on (x, y, yaw) (Table 1: 0.8) [-].",
+        json_schema_extra=tune_range(0.05, 20.0, log=True),
     )
     input_weights: tuple[PosFloat, PosFloat] = Field(
-        (0.2, 0.2), description="Diagonal of R on (v, omega) (Table 1: 0.2; > 0) [-]."
+        (0.2, 0.2),
+        description="Diagonal of R on (v, omega) (Table 1: 0.2; > 0) [-].",
+        json_schema_extra=tune_range(0.01, 5.0, log=True),
     )
     deadline_ms: PosFloat | None = Field(
         50.0,
@@ -123,7 +136,9 @@ class MPCConfig(Config):
         "garbage-collection pauses, so that neither a loaded machine nor the process's "
         "history changes the episode); a miss falls back [ms].",
     )
-    max_lateral_accel: PosFloat = Field(0.5, description="Speed-profile limit [m/s^2].")
+    max_lateral_accel: PosFloat = Field(
+        0.5, description="Speed-profile limit [m/s^2].", json_schema_extra=tune_range(0.1, 2.0)
+    )
     min_speed: NonNegFloat = Field(0.05, description="Reference speed floor while driving [m/s].")
     rejoin_distance: NonNegFloat = Field(
         1.0,
@@ -139,7 +154,9 @@ class MPCConfig(Config):
         "decision stages) or prediction (all Np, held inputs included) [-].",
     )
     terminal_weight: NonNegFloat = Field(
-        0.0, description="Extra weight of the last predicted state, a multiple of Q [-]."
+        0.0,
+        description="Extra weight of the last predicted state, a multiple of Q [-].",
+        json_schema_extra=tune_range(0.0, 10.0),
     )
     rotate: RotateConfig = Field(
         default_factory=RotateConfig,
@@ -172,7 +189,11 @@ class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
 
     np_min: PosInt = Field(5, le=MAX_HORIZON, description="Np_min (Table 1: 5) [steps].")
     np_max: PosInt = Field(20, le=MAX_HORIZON, description="Np_max (Table 1: 20; <= 50) [steps].")
-    horizon_ratio: UnitFloat = Field(0.4, description="mu of Nc = ceil(mu Np) (Table 1) [-].")
+    horizon_ratio: UnitFloat = Field(
+        0.4,
+        description="mu of Nc = ceil(mu Np) (Table 1) [-].",
+        json_schema_extra=tune_range(0.1, 1.0),
+    )
 
     @model_validator(mode="after")
     def _check_horizons(self) -> AdaptiveMPCConfig:

@@ -15,7 +15,7 @@ from pydantic import Field, SerializeAsAny, ValidationError, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from hinav._types import FloatArray
-from hinav.config import Config, NonNegFloat
+from hinav.config import Config, NonNegFloat, tune_range
 from hinav.registry import Loc, Registry, relocated
 
 
@@ -27,7 +27,9 @@ class CriticConfig(Config):
     """
 
     weight: NonNegFloat = Field(
-        1.0, description="Weight of the critic when a preset switches it on [-]."
+        1.0,
+        description="Weight of the critic when a preset switches it on [-].",
+        json_schema_extra=tune_range(0.0, 1.0),
     )
     flat_keys: ClassVar[dict[str, str]] = {}
 

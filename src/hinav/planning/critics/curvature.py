@@ -14,14 +14,16 @@ import numpy as np
 from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.config import NonNegFloat, PosFloat
+from hinav.config import NonNegFloat, PosFloat, tune_range
 from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
 
 class CurvatureCriticConfig(CriticConfig):
     """Weight (Table 1) and constants of curcon (the paper names them, gives no values)."""
 
-    weight: NonNegFloat = Field(0.3, description="w_c (Table 1) [-].")
+    weight: NonNegFloat = Field(
+        0.3, description="w_c (Table 1) [-].", json_schema_extra=tune_range(0.0, 1.0)
+    )
     epsilon: PosFloat | None = Field(
         None,
         description="varsigma of curcon (eq. 10) [1/m]; default max_yaw_rate / max_speed, the "

@@ -8,14 +8,16 @@ import numpy as np
 from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.config import NonNegFloat, PosFloat
+from hinav.config import NonNegFloat, PosFloat, tune_range
 from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
 
 class GoalDistanceCriticConfig(CriticConfig):
     """Weight (Table 1) and varsigma of godist."""
 
-    weight: NonNegFloat = Field(0.2, description="w_d (Table 1) [-].")
+    weight: NonNegFloat = Field(
+        0.2, description="w_d (Table 1) [-].", json_schema_extra=tune_range(0.0, 1.0)
+    )
     epsilon: PosFloat = Field(0.05, description="varsigma of godist (eq. 9) [m].")
     flat_keys: ClassVar[dict[str, str]] = {"goal_epsilon": "epsilon"}
 

@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.config import NonNegFloat
+from hinav.config import NonNegFloat, tune_range
 from hinav.core.geometry import wrap_angle
 from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
@@ -16,7 +16,9 @@ from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 class HeadingCriticConfig(CriticConfig):
     """Weight and unit of the heading term (the paper gives no w_h: it takes w_d's 0.2)."""
 
-    weight: NonNegFloat = Field(0.2, description="w_h (w_d of Table 1) [-].")
+    weight: NonNegFloat = Field(
+        0.2, description="w_h (w_d of Table 1) [-].", json_schema_extra=tune_range(0.0, 1.0)
+    )
     in_degrees: bool = Field(True, description="heading = 180 deg - dtheta in degrees.")
     flat_keys: ClassVar[dict[str, str]] = {"heading_in_degrees": "in_degrees"}
 

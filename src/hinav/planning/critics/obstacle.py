@@ -19,14 +19,16 @@ import numpy as np
 from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.config import NonNegFloat, PosFloat
+from hinav.config import NonNegFloat, PosFloat, tune_range
 from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
 
 class ObstacleCriticConfig(CriticConfig):
     """Weight (Table 1) and constants of obdist (the paper names them, gives no values)."""
 
-    weight: NonNegFloat = Field(0.4, description="w_o (Table 1) [-].")
+    weight: NonNegFloat = Field(
+        0.4, description="w_o (Table 1) [-].", json_schema_extra=tune_range(0.0, 1.0)
+    )
     mode: Literal["arc", "clearance"] = Field(
         "arc",
         description="d_obs of obdist: free distance along the candidate's arc (arc, Fox et "

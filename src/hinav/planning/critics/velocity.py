@@ -6,14 +6,16 @@ import numpy as np
 from pydantic import Field
 
 from hinav._types import FloatArray
-from hinav.config import NonNegFloat
+from hinav.config import NonNegFloat, tune_range
 from hinav.planning.critics.base import CRITICS, CriticConfig, CriticInput
 
 
 class VelocityCriticConfig(CriticConfig):
     """Weight of the velocity term (Table 1); it has no constants."""
 
-    weight: NonNegFloat = Field(0.1, description="w_v (Table 1) [-].")
+    weight: NonNegFloat = Field(
+        0.1, description="w_v (Table 1) [-].", json_schema_extra=tune_range(0.0, 1.0)
+    )
 
 
 @CRITICS.register(
