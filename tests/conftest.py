@@ -36,6 +36,8 @@ LOOP: tuple[str, ...] = (
     "tests/ros2/test_core.py::test_navigator_core_drives_the_sim_robot_to_the_goal",
     "tests/viz/test_animate.py",
     "tests/viz/test_bag.py",
+    "tests/tune/test_tune_cli.py::test_best_yaml_runs_in_hinav_run",
+    "tests/tune/test_tune_signals.py",
 )
 """Node-id prefixes (relative to the repository root) of the closed-loop tier."""
 

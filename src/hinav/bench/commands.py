@@ -175,7 +175,9 @@ def bench(
             from hinav.scenario.overlay import load_overlay
 
             suites, took = apply_overlay(suites, load_overlay(params))
-            console.print(f"--params {params}: merged into {', '.join(took)}")
+            console.print(
+                f"--params {params}: merged into {', '.join(took)}", soft_wrap=True, markup=False
+            )
         require_safety(suites, seed if isinstance(seed, int) and seed >= 0 else 0)
         out_dir = out if out is not None else FsPath("out") / "bench" / suite
         result = run_suite(  # SIGTERM unwinds as Ctrl-C does (hinav.cli.main)

@@ -225,7 +225,7 @@ def _as_option(
     given = {"planner.name": planner, "controller.name": controller, "planner.subgoal": subgoal}
     option = {"planner.name": "--planner", "controller.name": "--controller"}
     option["planner.subgoal"] = "--subgoal"
-    if exc.field in given and given[exc.field] is not None:
+    if exc.source is None and exc.field in given and given[exc.field] is not None:
         reason = exc.reason
         if exc.field == "planner.subgoal" and reason == "unknown key":
             reason = f"planner {planner or 'of the scenario'!r} takes no sub-goal rule"

@@ -391,9 +391,15 @@ def resolve(text: str, method: Method) -> list[Param]:
         raise InputError("name at least one parameter", field=OPTION)
     leaves = catalogue(method)
     by_name = {leaf.name: leaf for leaf in leaves}
+    parsed = [_split_range(item) for item in items]
+    # a range given for one name holds wherever that parameter is matched (a glob too)
+    ranges: dict[str, tuple[float, float, bool]] = {}
+    for name, given in parsed:
+        if given is not None:
+            for expanded in _expand_alias(name, method):
+                ranges[expanded] = given
     chosen: dict[str, Param] = {}
-    for item in items:
-        name, given = _split_range(item)
+    for name, _ in parsed:
         if name.split(".")[0].split("[")[0] not in SECTIONS:
             raise InputError("must start with planner. or controller.", source=OPTION, field=name)
         matched: list[_Leaf] = []
@@ -414,7 +420,7 @@ def resolve(text: str, method: Method) -> list[Param]:
             )
         for leaf in matched:
             if leaf.name not in chosen:
-                chosen[leaf.name] = _param(leaf, given, method)
+                chosen[leaf.name] = _param(leaf, ranges.get(leaf.name), method)
     return list(chosen.values())
 
 

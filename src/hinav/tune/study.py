@@ -20,7 +20,10 @@ Resume: a run killed at any moment (SIGKILL included) leaves the trials it had t
 trials it had asked (``RUNNING``, with their parameters) and every finished episode. With
 ``--resume`` the batch that was being asked is asked to its end, the ``RUNNING`` trials are
 evaluated (their stored episodes are not run again) and told, and the study goes on: it
-ends with the trials of an uninterrupted study of the same seed.
+ends with the trials of an uninterrupted study of the same seed. (Going on with a larger
+``--trials`` after a study finished continues it exactly when the finished count was a
+multiple of the batch; otherwise its last, shorter batch is completed with its first
+trials already told, which TPE sees differently.)
 
 Failures: an episode that collides or times out is a result (it counts in the objectives);
 a trial whose parameters the models refuse, or one of whose episodes could not run
@@ -237,6 +240,7 @@ def open_study(spec: StudySpec, out_dir: FsPath, *, resume: bool) -> optuna.Stud
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     definition = spec.definition()
+    out_dir.mkdir(parents=True, exist_ok=True)
     def_path = out_dir / DEFINITION_FILE
     study_path = out_dir / STUDY_FILE
     if study_path.exists() and not resume:
