@@ -51,6 +51,7 @@ nav:
       - Gymnasium: gymnasium.md
       - Animations: animations.md
       - Benchmarks: benchmarks.md
+      - Tuning: tuning.md
       - "Maps: a map, a start and a goal": maps-a-map-a-start-and-a-goal.md
       - Safety layer and faults: safety-layer-and-faults.md
       - Cycle budget: cycle-budget.md
@@ -70,6 +71,7 @@ nav:
       - hinav.sim: api/sim.md
       - hinav.viz: api/viz.md
       - hinav.bench: api/bench.md
+      - hinav.tune: api/tune.md
       - hinav.ros2: api/ros2.md
       - hinav.gym: api/gym.md
       - hinav.cli: api/cli.md

@@ -77,10 +77,12 @@ def main() -> None:
         )
         sys.exit(EXIT_INTERNAL)
     if terminated:
-        error_line("hinav: terminated (SIGTERM); a bench sweep finishes with --resume")
+        error_line(
+            "hinav: terminated (SIGTERM); a bench sweep or a tune study goes on with --resume"
+        )
         sys.exit(EXIT_TERMINATED)
     if code == EXIT_INTERRUPTED:
-        error_line("hinav: interrupted; a bench sweep finishes with --resume")
+        error_line("hinav: interrupted; a bench sweep or a tune study goes on with --resume")
     sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 

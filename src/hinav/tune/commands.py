@@ -52,9 +52,9 @@ def _require_extra(sampler: str) -> None:
 
 
 def _method(suite: Suite, name: str | None) -> Method:
-    if name is None:
-        names = [m.name for m in suite.methods]
-        name = FULL_STACK if FULL_STACK in names else names[0]
+    if name is None:  # the full stack (the first such method: barn's Jackal), else the first
+        full = [m for m in suite.methods if f"{m.planner}+{m.controller}" == FULL_STACK]
+        return (full or list(suite.methods))[0]
     try:
         return suite.method(name)
     except KeyError:
@@ -85,7 +85,9 @@ def tune(
     sampler: Annotated[str, typer.Option(help="Optuna sampler: tpe or cmaes.")] = "tpe",
     method: Annotated[
         str | None,
-        typer.Option(help=f"The suite's method to tune (default: {FULL_STACK}, else its first)."),
+        typer.Option(
+            help=f"The suite's method to tune (default: its first {FULL_STACK}, else its first)."
+        ),
     ] = None,
     worlds: Annotated[
         str | None,
