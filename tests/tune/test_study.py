@@ -163,3 +163,22 @@ def test_barn_holds_back_the_challenge_s_50_test_worlds() -> None:
     # a selection of the suite is split the same way
     sel = split_suite(resolve_suites("barn[0:30]")[0], 0, tune_worlds=None, held_back_worlds=None)
     assert set(sel.held_back.suite.generator.worlds) == {0, 6, 12, 18, 24}  # type: ignore[attr-defined]
+
+
+@pytest.mark.slow  # a local cluster takes most of a minute to start on a loaded 2-core machine
+def test_a_dask_cluster_gives_the_same_study(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    local = run_study(_spec(), trials=8, out_dir=tmp_path / "local", jobs=1)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        remote = run_study(
+            _spec(),
+            trials=8,
+            out_dir=tmp_path / "dask",
+            jobs=1,
+            scheduler=cluster.scheduler_address,
+        )
+    assert remote.episodes == 8 * 4 and _trials(remote.study) == _trials(local.study)
+    with Store(tmp_path / "dask" / "results.sqlite") as store:
+        assert len({r.worker for r in store.records()}) >= 1
