@@ -99,6 +99,14 @@ def test_another_definition_is_refused_on_resume(tmp_path: Path) -> None:
         run_study(_spec(batch=2), trials=4, out_dir=tmp_path, jobs=1, resume=True)
 
 
+def test_a_damaged_study_file_is_an_input_error(tmp_path: Path) -> None:
+    from hinav.errors import InputError
+
+    (tmp_path / "study.sqlite").write_bytes(b"not a database " * 100)
+    with pytest.raises(InputError, match="is not a study of hinav tune"):
+        run_study(_spec(), trials=4, out_dir=tmp_path, jobs=1, resume=True)
+
+
 def test_refused_parameters_fail_their_trial_with_the_reason_and_are_kept(tmp_path: Path) -> None:
     # lookahead_min above the default lookahead_max (0.6) is refused by the model
     spec = _spec(TOY_PARAMS + ",controller.lookahead_min=0.3:0.9")

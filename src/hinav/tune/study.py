@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Any
 
@@ -257,14 +257,22 @@ def open_study(spec: StudySpec, out_dir: FsPath, *, resume: bool) -> optuna.Stud
                     "the options that started it or choose another --out",
                     source=out_dir,
                 )
+    try:
+        study = optuna.create_study(
+            storage=f"sqlite:///{study_path.resolve()}",
+            study_name=STUDY_NAME,
+            directions=[o.direction for o in spec.objectives],
+            load_if_exists=True,
+            sampler=_sampler(spec, 0),
+        )
+    except Exception as exc:  # sqlalchemy's and optuna's own errors: a damaged file
+        raise InputError(
+            f"{STUDY_FILE} is not a study of hinav tune ({one_line(exc)[:100]}); choose "
+            "another --out",
+            source=out_dir,
+        ) from None
     def_path.write_text(json.dumps(definition, indent=2, sort_keys=True) + "\n")
-    return optuna.create_study(
-        storage=f"sqlite:///{study_path.resolve()}",
-        study_name=STUDY_NAME,
-        directions=[o.direction for o in spec.objectives],
-        load_if_exists=True,
-        sampler=_sampler(spec, 0),
-    )
+    return study
 
 
 def _defaults(spec: StudySpec) -> dict[str, Any] | None:
@@ -288,7 +296,6 @@ class StudyRun:
     asked: int = 0
     told: int = 0
     episodes: int = 0
-    notes: list[str] = field(default_factory=list)
 
 
 def run_study(
