@@ -104,6 +104,13 @@ def test_the_study_writes_its_files_and_resume_adds_nothing(study: Path) -> None
     assert r.returncode == 0 and "0 trials asked and 0 told now, 0 episodes run" in r.stdout
 
 
+def test_hinav_report_leaves_a_study_s_report_alone(study: Path) -> None:
+    before = (study / "report.md").read_text()
+    r = hinav("report", str(study))
+    assert r.returncode == 2 and "holds a hinav tune study" in r.stderr
+    assert (study / "report.md").read_text() == before
+
+
 def test_best_yaml_runs_in_hinav_run(study: Path, tmp_path: Path) -> None:
     scn = tmp_path / "s.yaml"
     scn.write_text(SCENE)

@@ -51,6 +51,7 @@ from hinav.bench.tables import (
     mean_ci,
     wilson,
 )
+from hinav.errors import InputError
 
 SKIP_METRICS = frozenset({"seed", "success"})
 TIMING_COLUMNS = (
@@ -156,6 +157,10 @@ def summarize(store: Store) -> dict[str, Any]:
     return out
 
 
+TUNE_DEFINITION = "tune.json"
+"""The file that marks a ``hinav tune`` study's directory (:mod:`hinav.tune.study`)."""
+
+
 def build_report(
     out_dir: str | FsPath,
     *,
@@ -174,9 +179,15 @@ def build_report(
         ``(summary dict, path of report.md)``.
 
     Raises:
-        InputError: No store in ``out_dir``.
+        InputError: No store in ``out_dir``, or a ``hinav tune`` study's directory (its
+            own report.md would be overwritten).
     """
     out = FsPath(out_dir)
+    if (out / TUNE_DEFINITION).is_file():
+        raise InputError(
+            "holds a hinav tune study, whose report.md `hinav tune --resume` rewrites",
+            source=out,
+        )
     if measurements is not None:
         existing_measurements(measurements)  # before anything is written
     with read_store(out) as store:

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hinav.bench.report import TUNE_DEFINITION
 from hinav.bench.runner import run_tasks
 from hinav.bench.store import STORE_NAME, Store, TrialRecord
 from hinav.bench.suite import Method
@@ -55,7 +56,7 @@ if TYPE_CHECKING:
     import optuna
 
 STUDY_FILE = "study.sqlite"
-DEFINITION_FILE = "tune.json"
+DEFINITION_FILE = TUNE_DEFINITION  # "tune.json": hinav report refuses such a directory
 STUDY_NAME = "hinav-tune"
 SAMPLERS = ("tpe", "cmaes")
 DEFAULTS_ATTR = "defaults"
