@@ -254,7 +254,7 @@ def _markdown(spec: StudySpec, result: Mapping[str, Any]) -> list[str]:
         f"({', '.join(f'{k} {v}' for k, v in sorted(result['states'].items()))}); "
         f"{len(d['tune_worlds'])} tuning worlds per trial.",
         "",
-        f"Split: {result['split_note']}. The study never ran a held-back world.",
+        f"Split: {result['split_note']}. The study never ran the held-back episodes.",
         "",
         "## Parameters",
         "",

@@ -94,19 +94,14 @@ def split_suite(
     """
     if suite.split is not None:
         tune, held = suite.split(suite)
+        t_trials = _spaced(tune.default_trials, tune_worlds, "--tune-worlds")
+        h_trials = _spaced(held.default_trials, held_back_worlds, "--held-back-worlds")
         return Split(
-            Part(
-                replace(tune, name=f"{suite.name}/tune"),
-                _spaced(tune.default_trials, tune_worlds, "--tune-worlds"),
-                seed,
-            ),
-            Part(
-                replace(held, name=f"{suite.name}/held-back"),
-                _spaced(held.default_trials, held_back_worlds, "--held-back-worlds"),
-                seed,
-            ),
-            f"the suite's own split: {tune.default_trials} tuning and {held.default_trials} "
-            f"held-back worlds (BARN holds back the challenge's 50 test worlds)",
+            Part(replace(tune, name=f"{suite.name}/tune"), t_trials, seed),
+            Part(replace(held, name=f"{suite.name}/held-back"), h_trials, seed),
+            f"the suite's own split (BARN holds back the challenge's 50 test worlds): "
+            f"{len(t_trials)} of its {tune.default_trials} tuning worlds and "
+            f"{len(h_trials)} of its {held.default_trials} held-back worlds, evenly spread",
         )
     other = held_back_seed(seed)
     n_tune = tune_worlds or suite.default_trials
