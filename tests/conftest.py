@@ -38,6 +38,8 @@ LOOP: tuple[str, ...] = (
     "tests/viz/test_bag.py",
     "tests/viz/test_live.py::test_a_client_receives_odom_and_scan_that_decode_to_the_episode",
     "tests/viz/test_live.py::test_the_log_is_the_same_with_and_without_live",
+    "tests/tune/test_tune_cli.py::test_best_yaml_runs_in_hinav_run",
+    "tests/tune/test_tune_signals.py",
 )
 """Node-id prefixes (relative to the repository root) of the closed-loop tier."""
 
