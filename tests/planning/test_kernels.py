@@ -243,7 +243,7 @@ def test_mover_fold_compiled_matches_numpy(footprint: Footprint) -> None:
         np.testing.assert_array_equal(got[0], expected[0])  # the same floats
         np.testing.assert_array_equal(got[1], expected[1])
         at = np.linspace(-1.0, 6.0, 29)
-        kernels = backend.kernels()
+        kernels = backend.mover_kernels()
         assert kernels is not None
         centres, radii = kernels.mover_discs(
             at, movers.centers, movers.velocities, movers.radii, movers.growth,

@@ -23,6 +23,11 @@ def kernels() -> ModuleType | None:
     return load_kernels("hinav.planning.kernels")
 
 
+def mover_kernels() -> ModuleType | None:
+    """The compiled kernels of the DWA's mover check, or ``None`` (as :func:`kernels`)."""
+    return load_kernels("hinav.planning.mover_kernels")
+
+
 def compiled_enabled() -> bool:
     """Whether the compiled kernels are switched on (and importable)."""
     return kernels() is not None
@@ -51,6 +56,7 @@ def warm_up() -> bool:
     from hinav.core.models import Footprint, Robot, Unicycle
     from hinav.planning.dwa import DWAConfig, DWAPlanner
     from hinav.planning.perception import ObstacleView
+    from hinav.planning.prediction import MoverPrediction
 
     planner = DWAPlanner(
         DWAConfig(v_samples=3, w_samples=3, predict_time=0.5),
@@ -62,7 +68,22 @@ def warm_up() -> bool:
     field = planner.field_for(view, pose[:2])
     planner.evaluate(pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2))
     field.distance(np.zeros((1, 2)), exact_below=None)
+    for hi in (None, np.array([0.5])):  # walking on, and pacing
+        movers = MoverPrediction(
+            0.0, np.array([[0.6, 0.0]]), np.array([[0.0, 0.5]]), np.array([0.2]),
+            lo=None if hi is None else np.array([-0.5]), hi=hi,
+        )  # fmt: skip
+        planner.evaluate(
+            pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2), movers=movers
+        )
     return True
 
 
-__all__ = ["compiled_enabled", "kernels", "set_compiled", "use_compiled", "warm_up"]
+__all__ = [
+    "compiled_enabled",
+    "kernels",
+    "mover_kernels",
+    "set_compiled",
+    "use_compiled",
+    "warm_up",
+]

@@ -282,7 +282,7 @@ class MoverPrediction:
         offset_reach = (
             float(np.max(np.hypot(offsets[:, 0], offsets[:, 1]))) if len(offsets) else 0.0
         )
-        kernels = backend.kernels()
+        kernels = backend.mover_kernels()
         if kernels is not None:
             c_all, r_all = kernels.mover_discs(
                 at, self.centers, self.velocities, self.radii, float(self.growth),
