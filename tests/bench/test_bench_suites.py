@@ -99,9 +99,35 @@ def test_paper_planning_worlds(trial: int) -> None:
 def test_paper_tracking_uses_the_same_worlds_as_paper_planning() -> None:
     planning, tracking = SUITES.get("paper-planning"), SUITES.get("paper-tracking")
     assert planning.spec(1, 5) == tracking.spec(1, 5)
-    assert [m.controller for m in tracking.methods] == ["pid", "mpc", "adaptive-mpc"]
+    exact = [m for m in tracking.methods if not m.scenario]
+    assert [m.name for m in exact[:3]] == [
+        "improved-dwa+pid",
+        "improved-dwa+mpc",
+        "improved-dwa+adaptive-mpc",
+    ]
+    assert [m.controller for m in exact] == ["pid", "mpc", "adaptive-mpc", "mpc", "adaptive-mpc"]
     assert {m.planner for m in tracking.methods} == {"improved-dwa"}
     assert planning.default_trials == 20
+
+
+def test_paper_tracking_runs_every_tracker_on_the_realistic_plant_too() -> None:
+    """The realistic plant's methods are the exact plant's with robot.actuation set; the
+    worlds are the same otherwise."""
+    tracking = SUITES.get("paper-tracking")
+    names = [m.name for m in tracking.methods]
+    exact = [n for n in names if not n.startswith("realistic/")]
+    assert [n for n in names if n.startswith("realistic/")] == [f"realistic/{n}" for n in exact]
+    method = tracking.method("realistic/improved-dwa+adaptive-mpc")
+    spec, plain = tracking.spec(2, 0, method), tracking.spec(2, 0)
+    assert spec["robot"]["actuation"] == {"delay": 0.1, "time_constant": 0.1}
+    assert {k: v for k, v in spec["robot"].items() if k != "actuation"} == plain["robot"]
+    assert {k: v for k, v in spec.items() if k != "robot"} == {
+        k: v for k, v in plain.items() if k != "robot"
+    }
+    scenario = tracking.scenario(2, 0, method)
+    assert scenario.robot.actuation_delay == pytest.approx(0.1)
+    mu = tracking.method("improved-dwa+mpc-mu")
+    assert dict(mu.controller_params) == {"horizon": 10, "control_horizon": 4}
 
 
 def test_route_legs_do_not_come_close_to_each_other() -> None:

@@ -1,4 +1,4 @@
-"""Suite ``paper-tracking`` (§4.2, Table 3, Figs. 13–15): three trackers behind the improved DWA.
+"""Suite ``paper-tracking`` (§4.2, Table 3, Figs. 13–15): the trackers behind the improved DWA.
 
 PID, the standard MPC (Np = 10) and the proposed curvature-adaptive MPC each track the
 improved DWA's references on the route worlds of ``paper-planning``
@@ -7,6 +7,24 @@ the same world in both suites). The report puts our IAE (over all completed epis
 beside the paper's Table 3 and judges the changes the paper quotes: the adaptive MPC's
 IAE against the standard MPC's and the PID's, and its MPC solve time against the standard
 MPC's (Fig. 15).
+
+Beside the paper's three rows, two more trackers make the comparison fair and the paper's
+own reading visible:
+
+* ``improved-dwa+mpc-mu``: the standard MPC with the adaptive one's horizon ratio,
+  ``Np = 10``, ``Nc = ceil(0.4 * 10) = 4`` (the paper's baseline has ``Nc = Np``, so it
+  has 2.5 times the decision variables of an adaptive MPC at the same Np);
+* ``improved-dwa+adaptive-mpc-literal``: the adaptive MPC as the paper writes it (eq. 30's
+  moved reference point as the start of the reference, ``reference_point: preview``; see
+  :data:`LITERAL_PARAMS`).
+
+**Two plants.** Every tracker runs on the exact kinematic plant (the command is followed
+at once, within the acceleration limits) and on a *realistic* one, the methods prefixed
+``realistic/``: the same worlds with ``robot.actuation`` set to :data:`REALISTIC_ACTUATION`,
+a dead time of one control period and a first-order velocity lag of 0.1 s on every
+command (nav2-like: a ROS 2 base driven at 10 Hz sees its ``cmd_vel`` one cycle late once
+odometry, transport and the motor driver's loop are counted, and its velocity loop
+settles in a few tenths of a second). The suite has no Ackermann robot.
 
 Trials: 4 by default (the paper shows one run; 4 still give a t-interval) so that
 ``hinav bench all`` keeps to its budget (:mod:`hinav.bench.suites.paper_planning`).
@@ -23,17 +41,29 @@ from hinav.bench.figures import COLORS, Figure, paths_figure, save, series_figur
 from hinav.bench.figures import common_logs as _common_logs
 from hinav.bench.figures import missing_logs_note as _missing_note
 from hinav.bench.store import Store
-from hinav.bench.suite import SUITES, Suite, stack
+from hinav.bench.suite import SUITES, Method, Suite
 from hinav.bench.suites.paper_planning import ROUTES
 from hinav.bench.tables import Comparison, compare, fmt_rate, fmt_stat
 from hinav.bench.tables import md_table as _table
 from hinav.bench.tables import mean_of as _mean
 from hinav.bench.tables import missing_note as _missing
 from hinav.bench.tables import pct_change as _pct_change
+from hinav.bench.worlds import ROBOT_SPEC
 
 NAME = "paper-tracking"
 TRACKING = NAME
 TRACKING_METHODS = ("improved-dwa+pid", "improved-dwa+mpc", "improved-dwa+adaptive-mpc")
+
+REALISTIC_ACTUATION = {"delay": 0.1, "time_constant": 0.1}
+"""``robot.actuation`` of the realistic plant: dead time [s] and velocity lag [s]."""
+REALISTIC = "realistic/"
+"""Name prefix of the methods on the realistic plant."""
+LITERAL_PARAMS: dict[str, Any] = {"reference_point": "preview"}
+"""The adaptive MPC as the paper writes it (eq. 30's reference point starts the reference)."""
+MU_PARAMS: dict[str, Any] = {"horizon": 10, "control_horizon": 4}
+"""The standard MPC with the adaptive one's mu: ``Nc = ceil(0.4 Np)``."""
+PLANTS = (("", "exact plant"), (REALISTIC, "realistic plant"))
+"""(method name prefix, label) of the two plants."""
 
 # The paper's numbers (Wang et al. 2025, Table 3 and §4.2).
 PAPER_TABLE3 = {
@@ -47,6 +77,38 @@ TABLE3_ROWS = (
     ("improved-dwa+mpc", "MPC + DWA"),
     ("improved-dwa+adaptive-mpc", "Proposed MPC + DWA"),
 )
+ALL_ROWS = (
+    *TABLE3_ROWS,
+    ("improved-dwa+mpc-mu", "MPC Np=10, Nc=4 + DWA"),
+    ("improved-dwa+adaptive-mpc-literal", "Proposed MPC, the paper's reading + DWA"),
+)
+"""Every tracker of the suite (method name on the exact plant, label)."""
+
+
+def _methods() -> tuple[Method, ...]:
+    """The trackers on both plants (the exact plant's names are the paper's three)."""
+    out = []
+    for prefix, _ in PLANTS:
+        scenario: dict[str, Any] = {}
+        if prefix:
+            scenario = {"robot": {**ROBOT_SPEC, "actuation": dict(REALISTIC_ACTUATION)}}
+        for controller, suffix, params in (
+            ("pid", "", {}),
+            ("mpc", "", {}),
+            ("adaptive-mpc", "", {}),
+            ("mpc", "-mu", MU_PARAMS),
+            ("adaptive-mpc", "-literal", LITERAL_PARAMS),
+        ):
+            out.append(
+                Method(
+                    name=f"{prefix}improved-dwa+{controller}{suffix}",
+                    planner="improved-dwa",
+                    controller=controller,
+                    controller_params=dict(params),
+                    scenario=scenario,
+                )
+            )
+    return tuple(out)
 
 
 def table3(summary: dict[str, Any]) -> list[str]:
@@ -97,6 +159,56 @@ def table3(summary: dict[str, Any]) -> list[str]:
     lines += _table(
         ["", "MPC Np=10 (ours)", "proposed MPC (ours)", "change (ours)", "change (paper)"], solve
     )
+    return lines + plants_table(summary)
+
+
+def plants_table(summary: dict[str, Any]) -> list[str]:
+    """Every tracker on both plants: IAE, solve time and horizon, with their changes
+    against the paper's standard MPC (Np = Nc = 10) on the same plant."""
+    methods = summary["methods"]
+    lines: list[str] = []
+    for prefix, plant in PLANTS:
+        base = methods.get(f"{prefix}improved-dwa+mpc")
+        rows = []
+        for key, label in ALL_ROWS:
+            m = methods.get(prefix + key)
+            row = [f"{label} (`{prefix}{key}`)"]
+            for attr, metric in (
+                ("metrics", "iae_x"),
+                ("metrics", "iae_y"),
+                ("timings", "solve_ms_mean"),
+            ):
+                stat = m.get(attr, {}).get(metric) if m else None
+                ref = base.get(attr, {}).get(metric) if base else None
+                ch = _pct_change(
+                    stat.get("mean") if stat else None, ref.get("mean") if ref else None
+                )
+                row.append(fmt_stat(stat, show_n=False))
+                row.append("–" if ch is None or key.endswith("+mpc") else f"{ch:+.1f} %")
+            row.append(fmt_stat(m["metrics"].get("np_mean"), show_n=False) if m else "–")
+            row.append(fmt_rate(m["success_rate"]) if m else "–")
+            rows.append(row)
+        lines += ["", f"### All trackers on the {plant} [m·s, ms]", ""]
+        lines += _table(
+            [
+                "",
+                "IAE-x",
+                "vs MPC",
+                "IAE-y",
+                "vs MPC",
+                "solve mean [ms]",
+                "vs MPC",
+                "mean Np",
+                "success",
+            ],
+            rows,
+        )
+    lines += [
+        "",
+        "Mean ± 95 % CI half-width; changes against the standard MPC (Np = Nc = 10) on the "
+        f"same plant. Realistic plant: `robot.actuation` {REALISTIC_ACTUATION} (dead time "
+        "and velocity lag [s]).",
+    ]
     return lines
 
 
@@ -230,17 +342,13 @@ def fig15_horizon_solve(store: Store, out: FsPath) -> Figure:
 SUITES.register(NAME)(
     Suite(
         name=NAME,
-        description="§4.2/Table 3: improved DWA with PID, MPC (Np=10) and adaptive MPC on "
-        "the same worlds",
-        # The paper shows one run. 4 trials x 3 methods keep `bench all` within its
+        description="§4.2/Table 3: improved DWA with PID, MPC (Np=10, and Nc=4), adaptive MPC "
+        "and its literal reading, on the exact and a realistic plant",
+        # The paper shows one run. 4 trials x 10 methods keep `bench all` within its
         # budget (module docstring) and still give a t-interval (t_0.975,3 = 3.18); with
         # the same seed these are the worlds of paper-planning's first 4 trials.
         default_trials=4,
-        methods=(
-            stack("improved-dwa", "pid"),
-            stack("improved-dwa", "mpc"),
-            stack("improved-dwa", "adaptive-mpc"),
-        ),
+        methods=_methods(),
         generator=ROUTES,
         metrics=(
             "success",
@@ -260,13 +368,20 @@ SUITES.register(NAME)(
 
 
 __all__ = [
+    "ALL_ROWS",
+    "LITERAL_PARAMS",
+    "MU_PARAMS",
     "PAPER_SOLVE_CHANGE_PCT",
     "PAPER_TABLE3",
+    "PLANTS",
+    "REALISTIC",
+    "REALISTIC_ACTUATION",
     "TABLE3_ROWS",
     "TRACKING_METHODS",
     "comparisons",
     "fig13_tracking",
     "fig14_tracking_error",
     "fig15_horizon_solve",
+    "plants_table",
     "table3",
 ]
