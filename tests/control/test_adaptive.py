@@ -11,6 +11,7 @@ from hinav.config import validate
 from hinav.control.mpc.adaptive import (
     AdaptationConfig,
     adapt,
+    adapt_window,
     control_horizon,
     curvature_variation,
     distance_along_path,
@@ -20,6 +21,8 @@ from hinav.control.mpc.adaptive import (
     reference_arclength,
     sgn,
     update_lookahead,
+    window_lookahead,
+    window_variation,
 )
 from hinav.core.path import Path
 from hinav.errors import InputError
@@ -165,3 +168,42 @@ def test_config_rejects_inconsistent_lookahead_range() -> None:
     with pytest.raises(InputError, match="unknown key"):
         validate(AdaptationConfig, {"kapa1": 0.1})
     assert AdaptationConfig(lookahead_reset=0.6).reset_value == 0.6
+
+
+def test_window_variation_is_the_total_variation_of_the_curvature() -> None:
+    assert window_variation(np.array([0.0, 0.0, 2.0, 2.0, 0.5])) == pytest.approx(3.5)
+    assert window_variation(np.array([1.0])) == 0.0
+
+
+def test_window_lookahead_by_hand() -> None:
+    """Target d_on + d_fmin + kappa_w V; grows to it at once, decays by kappa_1, clamped."""
+    assert window_lookahead(0.15, 0.1, 0.4, 0.5, K1, D_MIN, D_MAX) == pytest.approx(0.45)
+    assert window_lookahead(0.45, 0.0, 0.0, 0.5, K1, D_MIN, D_MAX) == pytest.approx(0.43)
+    assert window_lookahead(0.16, 0.0, 0.0, 0.5, K1, D_MIN, D_MAX) == pytest.approx(D_MIN)
+    assert window_lookahead(0.15, 0.5, 2.0, 0.5, K1, D_MIN, D_MAX) == pytest.approx(D_MAX)
+
+
+def test_window_rule_sees_the_corner_before_the_reference_point_does() -> None:
+    """On the straight leading to the arc (s = 3 m), the window rule's horizon grows as soon
+    as the arc enters the longest horizon's window (0.6 m ahead); the paper's rule waits
+    until the reference point itself meets the curvature change."""
+    path = _corner_path()
+    cfg = AdaptationConfig(horizon_rule="window", window_gain=0.5)
+    step = adapt_window(path, 2.7, 0.0, cfg.lookahead_min, 0.3, 0.1, cfg, 5, 20, 0.4)
+    assert step.d_f > cfg.lookahead_min + 0.1
+    assert step.np > 5
+    far = adapt_window(path, 1.0, 0.0, cfg.lookahead_min, 0.3, 0.1, cfg, 5, 20, 0.4)
+    assert far.d_f == cfg.lookahead_min and far.np == 5
+    paper = adapt(path, 2.7, 0.0, cfg.lookahead_min, 0.3, 0.3, 0.1, cfg, 5, 20, 0.4)
+    assert paper.d_f == cfg.lookahead_min
+
+
+def test_window_rule_gives_a_robot_off_its_path_a_longer_horizon() -> None:
+    """0.3 m off a straight: eq. 26's d_f = d_on + d_out, so the horizon reaches the path
+    and the minimum preview beyond it (the paper's rule keeps Np = Np_min)."""
+    path = _corner_path()
+    cfg = AdaptationConfig()
+    step = adapt_window(path, 1.0, 0.3, cfg.lookahead_min, 0.3, 0.1, cfg, 5, 20, 0.4)
+    assert step.d_f == pytest.approx(0.3 + cfg.lookahead_min)
+    assert step.np == 15  # 0.45 m at 0.3 m/s and 0.1 s
+    assert adapt(path, 1.0, 0.3, cfg.lookahead_min, 0.3, 0.3, 0.1, cfg, 5, 20, 0.4).np == 5

@@ -58,7 +58,13 @@ REALISTIC_ACTUATION = {"delay": 0.1, "time_constant": 0.1}
 """``robot.actuation`` of the realistic plant: dead time [s] and velocity lag [s]."""
 REALISTIC = "realistic/"
 """Name prefix of the methods on the realistic plant."""
-LITERAL_PARAMS: dict[str, Any] = {"reference_point": "preview"}
+LITERAL_PARAMS: dict[str, Any] = {
+    "reference_point": "preview",
+    "horizon_rule": "paper",
+    "input_stages": "control",
+    "terminal_cost": "none",
+    "hold": "input",
+}
 """The adaptive MPC as the paper writes it (eq. 30's reference point starts the reference)."""
 MU_PARAMS: dict[str, Any] = {"horizon": 10, "control_horizon": 4}
 """The standard MPC with the adaptive one's mu: ``Nc = ceil(0.4 Np)``."""

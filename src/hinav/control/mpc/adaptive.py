@@ -48,6 +48,25 @@ MPC on a sinusoid and on S-bends, with an exact plant and with an actuation dela
 * Rounding: ``Np = ceil(Np~)`` (with a 1e-9 tolerance, so an exact integer is kept), so
   the horizon covers at least ``d_f``; then clamped to ``[Np_min, Np_max]`` (rounding to
   nearest tracked worse).
+* **Horizon rule** (``horizon_rule``). ``paper`` is eqs. 27-28 as above: ``d_f`` grows
+  with the curvature change at the reference point only. Two things an engineer expects
+  of a horizon rule it misses: a bend anywhere in the window the horizon could cover is
+  invisible until the reference point reaches it, and a robot off its path runs the
+  shortest horizon (eq. 27 never reads the tracking error). ``window`` (the default,
+  :func:`window_lookahead`) keeps eq. 27's shape, grow at once and decay by ``kappa_1`` per
+  cycle, towards a target made of eq. 26's own parts: ``d_f* = d_on + d_fmin + kappa_w
+  V``, with ``d_on`` the distance back to the path (eq. 24: a robot 0.3 m off needs a
+  horizon that reaches the path and then some) and ``V`` the total variation of the path
+  curvature over the window ``[s_near, s_near + d_fmax]`` (every change of curvature the
+  longest horizon would see, sampled every ``window_step``; :func:`window_variation`).
+  With ``kappa_w = 0.5 m^2`` entering a 1.5 m radius arc (``V = 0.67 /m``) asks for a
+  0.33 m preview beyond ``d_fmin``, about Np = 16 at cruise speed. The default is
+  ``kappa_w = 0``: with the horizon-invariant cost (:mod:`~hinav.control.mpc.terminal`)
+  the longer horizons the curvature term asks for (mostly on the DWA's local paths, whose
+  curvature varies all along) tracked worse on ``paper-tracking`` (0.1 and 0.5 m^2 tried,
+  with the last input held and with its deviation held), while growing the horizon with
+  the distance to the path tracked better; so the default horizon follows the tracking
+  error, and the curvature term stays a parameter.
 * Reset (Algorithm 1, line 9): when the reference switches (its ``version`` or ``kind``
   changes) ``d_f`` restarts from ``lookahead_reset``, default ``d_fmin`` (Remark 3 has
   ``d_f`` grow "progressively" on local paths; resetting to ``d_fmax`` or the midpoint
@@ -65,7 +84,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
-from hinav.config import Config, PosFloat
+from hinav.config import Config, NonNegFloat, PosFloat
 from hinav.control.mpc.compiled import kernels
 from hinav.core.path import Path
 
@@ -207,6 +226,19 @@ class AdaptationConfig(Config):
     reference_point: Literal["preview", "horizon_end", "speed"] = Field(
         "speed", description="How p_r enters the MPC reference (see tracker module) [-]."
     )
+    horizon_rule: Literal["window", "paper"] = Field(
+        "window",
+        description="How d_f is updated: window (curvature variation over the whole window "
+        "and the distance to the path) or paper (eqs. 27-28 at the reference point) [-].",
+    )
+    window_gain: NonNegFloat = Field(
+        0.0,
+        description="kappa_w: look-ahead per unit curvature variation in the window (0: the "
+        "horizon follows the distance to the path only) [m^2].",
+    )
+    window_step: PosFloat = Field(
+        0.05, description="Sampling of the path curvature over the window [m]."
+    )
     reset_on: Literal["version", "kind"] = Field(
         "version",
         description="Reset d_f when the reference version or kind changes (version) or only "
@@ -257,6 +289,107 @@ class AdaptiveStep:
     nc: int
 
 
+def window_variation(curvatures: FloatArray) -> float:
+    """``V`` [1/m]: total variation ``sum |c_{j+1} - c_j|`` of curvatures sampled along the
+    window (``(n,)`` [1/m])."""
+    c = np.asarray(curvatures, dtype=float)
+    return float(np.sum(np.abs(np.diff(c)))) if c.size > 1 else 0.0
+
+
+def window_lookahead(
+    d_f: float,
+    d_on: float,
+    variation: float,
+    kappa_w: float,
+    kappa1: float,
+    d_fmin: float,
+    d_fmax: float,
+) -> float:
+    """One step of ``d_f`` under the window rule (module docstring; eq. 27's shape).
+
+    ``d_f(k+1) = clip(max(d_f*, d_f(k) - kappa_1), d_fmin, d_fmax)`` with the target
+    ``d_f* = d_on + d_fmin + kappa_w V`` (eq. 26: distance to the path plus the preview).
+
+    Args:
+        d_f: ``d_f(k)`` [m].
+        d_on: Distance from the robot to the path [m] (eq. 24).
+        variation: Curvature variation ``V`` over the window [1/m].
+        kappa_w: Gain [m^2].
+        kappa1: Decay per cycle [m].
+        d_fmin: Lower clamp [m].
+        d_fmax: Upper clamp [m].
+
+    Returns:
+        ``d_f(k+1)`` [m].
+    """
+    target = float(d_on) + float(d_fmin) + float(kappa_w) * float(variation)
+    d = max(target, float(d_f) - float(kappa1))
+    return float(min(max(d, d_fmin), d_fmax))
+
+
+def _curvatures(path: Path, s: FloatArray) -> FloatArray:
+    """Path curvature [1/m] at arc lengths ``s`` [m] (the compiled twin when loaded)."""
+    k = kernels()
+    if k is None:
+        return np.asarray(path.curvature_at(s), dtype=float)
+    segments, _, h = path.kernel_args()
+    return np.asarray(k.curvature(*segments, h, s), dtype=float)
+
+
+def adapt_window(
+    path: Path,
+    s_near: float,
+    d_on: float,
+    d_f: float,
+    speed: float,
+    period: float,
+    config: AdaptationConfig,
+    np_min: int,
+    np_max: int,
+    mu: float,
+) -> AdaptiveStep:
+    """One control cycle with the window rule (``horizon_rule: window``), then eqs. 30-33.
+
+    Args:
+        path: The reference path.
+        s_near: Arc length of ``p_near`` [m].
+        d_on: Distance from the robot to ``p_near`` [m] (eq. 24).
+        d_f: ``d_f(k)`` [m].
+        speed: Current speed ``v_c`` [m/s].
+        period: T [s].
+        config: Constants of the adaptation.
+        np_min: Shortest prediction horizon [steps].
+        np_max: Longest prediction horizon [steps].
+        mu: Horizon ratio of eq. 33.
+
+    Returns:
+        The new look-ahead, reference point and horizons; ``c_ref`` and ``c_next`` are the
+        curvatures at the window's ends and ``delta_c`` is ``kappa_w V`` [m].
+    """
+    d_min, d_max = config.lookahead_min, config.lookahead_max
+    end = min(float(s_near) + d_max, path.length)
+    n = max(math.ceil((end - s_near) / config.window_step - _ROUND_TOL), 1)
+    c = _curvatures(path, np.linspace(float(s_near), end, n + 1))
+    variation = window_variation(c)
+    d_new = window_lookahead(d_f, d_on, variation, config.window_gain, config.kappa1, d_min, d_max)
+    s_ref = reference_arclength(s_near, d_on, d_new, d_min, path.length)
+    np_ = prediction_horizon(
+        d_new, speed, period, np_min, np_max, config.speed_floor, config.rounding
+    )
+    return AdaptiveStep(
+        d_f=d_new,
+        d_on=float(d_on),
+        d_out=distance_along_path(s_near, s_ref),
+        s_near=float(s_near),
+        s_ref=s_ref,
+        c_ref=float(c[0]),
+        c_next=float(c[-1]),
+        delta_c=config.window_gain * variation,
+        np=np_,
+        nc=control_horizon(np_, mu),
+    )
+
+
 def adapt(
     path: Path,
     s_near: float,
@@ -296,12 +429,7 @@ def adapt(
     s_prev = reference_arclength(s_near, d_on, d_f, d_min, path.length)
     step = max(float(ref_speed), config.speed_floor) * period
     s_pair = np.array([s_prev, min(s_prev + step, path.length)])
-    k = kernels()
-    if k is None:
-        c = np.asarray(path.curvature_at(s_pair))
-    else:  # the compiled twin of curvature_at
-        segments, _, h = path.kernel_args()
-        c = k.curvature(*segments, h, s_pair)
+    c = _curvatures(path, s_pair)
     c_ref, c_next = float(c[0]), float(c[1])
     delta_c = curvature_variation(c_ref, c_next, config.kappa2)
     d_new = update_lookahead(d_f, delta_c, config.kappa1, d_min, d_max)

@@ -207,13 +207,17 @@ class CasadiBackend(BackendBase):
             )
         return opts
 
-    def _parameters(self, np_: int) -> tuple[Any, Any, Any, Any, Any]:
+    def _parameters(self, np_: int) -> tuple[Any, Any, Any, Any, Any, Any]:
         x0 = ca.SX.sym("x0", 3)
         x_ref = ca.SX.sym("x_ref", 3, np_)
         u_ref = ca.SX.sym("u_ref", 2, np_)
         u_prev = ca.SX.sym("u_prev", 2)
-        p = ca.vertcat(x0, ca.vec(x_ref), ca.vec(u_ref), u_prev)
-        return x0, x_ref, u_ref, u_prev, p
+        parts = [x0, ca.vec(x_ref), ca.vec(u_ref), u_prev]
+        factor = None
+        if self.problem.terminal_cost == "riccati":  # |M e_Np|^2, M a parameter
+            factor = ca.SX.sym("terminal", 3, 3)
+            parts.append(ca.vec(factor))
+        return x0, x_ref, u_ref, u_prev, factor, ca.vertcat(*parts)
 
     def _build(self, np_: int) -> _Built:
         if self.options.solver == "fatrop":
@@ -224,22 +228,33 @@ class CasadiBackend(BackendBase):
         pb = self.problem
         fn = pb.functions
         nc = pb.control_horizon(np_)
-        x0, x_ref, u_ref, u_prev, p = self._parameters(np_)
+        x0, x_ref, u_ref, u_prev, factor, p = self._parameters(np_)
         U = ca.SX.sym("U", 2, nc)
 
         cost = 0
         residuals = []
         x = x0
         terminal = pb.terminal_weight
+        deviation = pb.hold == "deviation"
+
+        def u_at(i: int) -> Any:  # the input of stage i: beyond Nc held (or its deviation)
+            if i < nc or not deviation:
+                return U[:, min(i, nc - 1)]
+            return U[:, nc - 1] + u_ref[:, i] - u_ref[:, nc - 1]
+
         for i in range(np_):
-            x = fn.dynamics(x, U[:, min(i, nc - 1)])  # controls beyond Nc are held
+            x = fn.dynamics(x, u_at(i))
             stage, residual = fn.state_cost(x, x_ref[:, i])
             if i == np_ - 1 and terminal > 0:  # |e|^2_{(1 + w) Q}
                 stage, residual = (1.0 + terminal) * stage, math.sqrt(1.0 + terminal) * residual
             cost += stage
             residuals.append(residual)
+        if factor is not None:  # the LQR value beyond stage Np
+            residual = ca.mtimes(factor, x - x_ref[:, np_ - 1])
+            cost += ca.sumsqr(residual)
+            residuals.append(residual)
         for i in range(pb.input_stages_of(np_, nc)):
-            stage, residual = fn.input_cost(U[:, min(i, nc - 1)], u_ref[:, i])
+            stage, residual = fn.input_cost(u_at(i), u_ref[:, i])
             cost += stage
             residuals.append(residual)
 
@@ -290,7 +305,7 @@ class CasadiBackend(BackendBase):
         pb = self.problem
         fn = pb.functions
         nc = pb.control_horizon(np_)
-        x0, x_ref, u_ref, u_prev, p = self._parameters(np_)
+        x0, x_ref, u_ref, u_prev, factor, p = self._parameters(np_)
         Z = [ca.SX.sym(f"z{k}", 5) for k in range(np_ + 1)]  # (x, y, yaw, v_prev, w_prev)
         U = [ca.SX.sym(f"u{k}", 2) for k in range(nc)]
 
@@ -319,8 +334,13 @@ class CasadiBackend(BackendBase):
             if k > 0:
                 weight = 1.0 + pb.terminal_weight if k == np_ else 1.0
                 cost += weight * fn.state_cost(Z[k][:3], x_ref[:, k - 1])[0]
+            if k == np_ and factor is not None:  # the LQR value beyond stage Np
+                cost += ca.sumsqr(ca.mtimes(factor, Z[k][:3] - x_ref[:, k - 1]))
+            held = Z[k][3:]
+            if k >= nc and pb.hold == "deviation":  # the held deviation from u_r
+                held = held + u_ref[:, k] - u_ref[:, k - 1]
             if nc <= k < pb.input_stages_of(np_, nc):  # a held input, charged at its stage
-                cost += fn.input_cost(Z[k][3:], u_ref[:, k])[0]
+                cost += fn.input_cost(held, u_ref[:, k])[0]
             if k < nc:
                 w.append(U[k])
                 lbx.extend(fn.input_box.lower.tolist())
@@ -330,7 +350,7 @@ class CasadiBackend(BackendBase):
                 cost += fn.input_cost(U[k], u_ref[:, k])[0]
                 u_k = U[k]
             else:
-                u_k = Z[k][3:]  # held
+                u_k = held
             if k < np_:
                 z_next = ca.vertcat(fn.dynamics(Z[k][:3], u_k), u_k)
                 rows(Z[k + 1] - z_next, [0.0] * 5, [0.0] * 5, True)
@@ -385,9 +405,15 @@ class CasadiBackend(BackendBase):
         ref_inputs: FloatArray,
         prev_input: FloatArray,
         guess: FloatArray,
+        terminal: FloatArray | None = None,
     ) -> RawResult:
         built = self._solvers[np_]
-        p = np.concatenate([state, ref_states.reshape(-1), ref_inputs.reshape(-1), prev_input])
+        parts = [state, ref_states.reshape(-1), ref_inputs.reshape(-1), prev_input]
+        if self.problem.terminal_cost == "riccati":
+            if terminal is None:
+                raise ValueError("terminal_cost 'riccati' needs the terminal factor")
+            parts.append(np.asarray(terminal, dtype=float).reshape(-1, order="F"))  # ca.vec
+        p = np.concatenate(parts)
         result = built.solver(
             x0=self._initial_guess(built, np_, state, prev_input, guess),
             p=p,

@@ -55,7 +55,6 @@ from hinav.control.mpc.problem import (
     MPCProblem,
     RawResult,
     SolveStatus,
-    hold_inputs,
 )
 
 
@@ -95,6 +94,7 @@ class _QP:
     ax_source: Any  # (nnz,) int: CSC data index -> index into the value vector
     constants: FloatArray  # constant entries of the value vector
     hessian: FloatArray  # (n,) diag(P), the costs' Hessians: q = -hessian * z_ref
+    p_source: Any  # (nnz,) int: CSC data index of P -> index into (diag, terminal block)
     lower: FloatArray  # (m,) constant parts of l
     upper: FloatArray  # (m,) constant parts of u
     y: FloatArray | None = None  # last dual, for the warm start
@@ -311,7 +311,7 @@ class OSQPBackend(BackendBase):
         # the held u_{Nc-1} charged at every stage from Nc - 1 on (input_stages: prediction)
         hess_u[-1] *= pb.input_stages_of(np_, nc) - nc + 1
         hessian = np.concatenate([hess_x.reshape(-1), hess_u.reshape(-1)])
-        p_mat = sp.diags(hessian, format="csc")
+        p_mat, p_source = self._hessian_pattern(hessian, np_)
         settings: dict[str, Any] = {
             "verbose": False,
             "warm_starting": True,
@@ -330,9 +330,39 @@ class OSQPBackend(BackendBase):
             ax_source=ax_source,
             constants=np.asarray(constants),
             hessian=hessian,
+            p_source=p_source,
             lower=lo,
             upper=hi,
         )
+
+    def _hessian_pattern(self, hessian: FloatArray, np_: int) -> tuple[Any, Any]:
+        """Upper-triangular ``P`` (diag ``hessian``, plus with ``terminal_cost: riccati`` the
+        full block of the last state) and the map from its CSC data to the values
+        ``(hessian, triu of the 3 x 3 terminal block)`` (:meth:`_hessian_data`)."""
+        n = len(hessian)
+        rows, cols, src = list(range(n)), list(range(n)), list(range(n))
+        if self.problem.terminal_cost == "riccati":
+            last = 3 * (np_ - 1)
+            for e, (i, j) in enumerate(zip(*np.triu_indices(3), strict=True)):
+                if i != j:  # the diagonal is hessian's, with the block's diagonal added
+                    rows.append(last + int(i))
+                    cols.append(last + int(j))
+                    src.append(n + e)
+        order = sp.coo_matrix(
+            (np.arange(1, len(rows) + 1, dtype=float), (rows, cols)), shape=(n, n)
+        ).tocsc()
+        p_source = np.asarray(src, dtype=int)[order.data.astype(int) - 1]
+        data = self._hessian_data(hessian, np.zeros((3, 3)), np_)[p_source]
+        data = np.where(data == 0.0, 1e-9, data)  # keep every structural entry at setup
+        return sp.csc_matrix((data, order.indices, order.indptr), shape=(n, n)), p_source
+
+    @staticmethod
+    def _hessian_data(hessian: FloatArray, block: FloatArray, np_: int) -> FloatArray:
+        """The value vector ``(hessian with the block's diagonal added, triu(block))``."""
+        diag = hessian.copy()
+        last = 3 * (np_ - 1)
+        diag[last : last + 3] += np.diag(block)
+        return np.concatenate([diag, block[np.triu_indices(3)]])
 
     @staticmethod
     def _values(constants: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -348,11 +378,12 @@ class OSQPBackend(BackendBase):
         ref_inputs: FloatArray,
         prev_input: FloatArray,
         guess: FloatArray,
+        terminal: FloatArray | None = None,
     ) -> RawResult:
         qp = self._qps[np_]
         nc = qp.nc
-        held_guess = hold_inputs(guess, np_)
-        guess_states = self.problem.predict(state, guess, np_)  # (Np + 1, 3)
+        held_guess = self.problem.extend(guess, np_, ref_inputs)
+        guess_states = self.problem.predict(state, held_guess, np_)  # (Np + 1, 3)
         if self.options.linearization == "reference":
             x_bar = np.vstack([state[None], ref_states[:-1]])
             u_bar = ref_inputs
@@ -367,6 +398,9 @@ class OSQPBackend(BackendBase):
 
         c = f - np.einsum("kij,kj->ki", a, x_bar) - np.einsum("kij,kj->ki", b, u_bar)
         c[0] += a[0] @ state  # eta_0 is known: A_0 eta_0 moves to the right-hand side
+        if self.problem.hold == "deviation" and np_ > nc:  # u_k = u_{Nc-1} + (u_r,k - u_r,Nc-1)
+            shift_u = ref_inputs[nc:] - ref_inputs[nc - 1]
+            c[nc:] += np.einsum("kij,kj->ki", b[nc:], shift_u)
         lower = qp.lower.copy()
         upper = qp.upper.copy()
         n_dyn = 3 * np_
@@ -379,11 +413,17 @@ class OSQPBackend(BackendBase):
 
         u_ref = ref_inputs[:nc].copy()
         stages = self.problem.input_stages_of(np_, nc)
-        if stages > nc:  # the held input's target: the mean of the stages it is charged at
+        if stages > nc and self.problem.hold == "input":  # the mean of its stages' targets
             u_ref[-1] = np.mean(ref_inputs[nc - 1 : stages], axis=0)
         z_ref = np.concatenate([ref_states.reshape(-1), u_ref.reshape(-1)])
         q = -qp.hessian * z_ref  # the gradient at z = 0 of 1/2 (z - z_ref)' P (z - z_ref)
-        qp.solver.update(q=q, l=lower, u=upper, Ax=ax)
+        update: dict[str, Any] = {}
+        if terminal is not None:  # |M e_Np|^2: Hessian block 2 M'M at the last state
+            block = 2.0 * np.asarray(terminal).T @ np.asarray(terminal)
+            update["Px"] = self._hessian_data(qp.hessian, block, np_)[qp.p_source]
+            last = 3 * (np_ - 1)
+            q[last : last + 3] -= block @ ref_states[-1]
+        qp.solver.update(q=q, l=lower, u=upper, Ax=ax, **update)
         z0 = np.concatenate([guess_states[1:].reshape(-1), np.asarray(guess).reshape(-1)])
         qp.solver.warm_start(x=z0, y=qp.y)
         result = qp.solver.solve(raise_error=False)

@@ -13,9 +13,15 @@ costs and constraints below are the named CasADi functions of :attr:`MPCProblem.
            du_min <= u(k+i|k) - u(k+i-1|k) <= du_max,  u(k-1|k) = u_prev       (21)
            u(k+i|k) = u(k+Nc-1|k)  for i >= Nc  (controls beyond Nc are held)
 
+Beyond the paper, two options make the objective horizon-invariant (the adaptive MPC's
+default): ``input_stages: prediction`` charges the input cost at all Np stages (held
+inputs included), so state and input costs sum over the same stages whatever Nc is;
+``terminal_cost: riccati`` adds ``|e_Np|^2_{P - Q}``, the LQR value of the error beyond
+the horizon (:mod:`~hinav.control.mpc.terminal`); ``hold`` extends the inputs beyond Nc.
+
 ``f`` is the robot model's exact-arc step over the control period T (the same formula the
-simulator integrates, :mod:`hinav.core.models`), so the prediction is exact for a held input.
-Only the Nc controls are decision variables.
+simulator integrates, :mod:`hinav.core.models`), exact for a held input; only the Nc
+controls are decision variables.
 
 Readings (SPEC section 3 and Table 1):
 
@@ -60,8 +66,11 @@ from hinav.control.mpc.bounds import bound_violation
 from hinav.control.mpc.compiled import kernels, warm_up
 from hinav.control.mpc.functions import MPCFunctions, build_functions
 from hinav.control.mpc.reference import unwrap_headings as unwrap_headings  # re-exported
+from hinav.control.mpc.solution import RawResult as RawResult  # re-exported
 from hinav.control.mpc.solution import Solution as Solution  # re-exported
+from hinav.control.mpc.solution import held_inputs
 from hinav.control.mpc.solution import hold_inputs as hold_inputs  # re-exported
+from hinav.control.mpc.terminal import terminal_factor
 from hinav.core.clock import compute_time
 from hinav.core.models import Bicycle, Unicycle
 from hinav.interfaces.control import SolveStatus as SolveStatus  # re-exported
@@ -90,6 +99,11 @@ class MPCProblem:
             Nc is).
         terminal_weight: Extra weight of the last predicted state, as a multiple of Q
             (``|e_Np|^2_{(1 + w) Q}``; 0: none, the paper).
+        terminal_cost: ``none`` (eq. 19) or ``riccati``: the last predicted state also pays
+            the LQR value of its error beyond stage Np (:mod:`~hinav.control.mpc.terminal`),
+            so the optimum does not depend on Np where the linearisation holds.
+        hold: The inputs beyond Nc: ``input`` (the paper: the last one held) or
+            ``deviation`` (its deviation from the reference input held).
     """
 
     model: Unicycle
@@ -101,6 +115,8 @@ class MPCProblem:
     horizon_ratio: float = 0.4
     input_stages: str = "control"
     terminal_weight: float = 0.0
+    terminal_cost: str = "none"
+    hold: str = "input"
     _bounds: dict[str, FloatArray] = field(init=False, repr=False, compare=False)
     _scalars: dict[str, float] = field(init=False, repr=False, compare=False)
     _steer: float | None = field(init=False, repr=False, compare=False)
@@ -122,6 +138,12 @@ class MPCProblem:
             raise ValueError("input_stages must be 'control' or 'prediction'")
         if not (math.isfinite(self.terminal_weight) and self.terminal_weight >= 0):
             raise ValueError("terminal_weight must be finite and >= 0")
+        if self.terminal_cost not in ("none", "riccati"):
+            raise ValueError("terminal_cost must be 'none' or 'riccati'")
+        if self.hold not in ("input", "deviation"):
+            raise ValueError("hold must be 'input' or 'deviation'")
+        if self.terminal_cost == "riccati" and self.state_weights[0] != self.state_weights[1]:
+            raise ValueError("terminal_cost 'riccati' needs equal x and y state weights")
         lim = self.model.limits
         t = self.period
         v_lo = lim.min_speed if self.steer_slope is None else max(lim.min_speed, 0.0)
@@ -182,6 +204,21 @@ class MPCProblem:
     def control_horizon(self, np_: int) -> int:
         """``Nc = ceil(mu Np)``, at least 1 and at most Np (eq. 33)."""
         return control_horizon(np_, self.horizon_ratio)
+
+    def terminal_matrix(self, ref_states: FloatArray, ref_inputs: FloatArray) -> FloatArray | None:
+        """``(3, 3)`` factor ``M`` of the Riccati terminal cost ``|M e_Np|^2``, linearised at
+        the last reference state and input; ``None`` with ``terminal_cost: none``."""
+        if self.terminal_cost != "riccati":
+            return None
+        x, u = np.asarray(ref_states)[-1], np.asarray(ref_inputs)[-1]
+        return terminal_factor(
+            float(x[2]),
+            float(u[0]),
+            float(u[1]),
+            self.period,
+            self.state_weights,
+            self.input_weights,
+        )
 
     # ------------------------------------------------------------------ bounds
     @property
@@ -323,7 +360,12 @@ class MPCProblem:
         )
 
     def cost(
-        self, states: FloatArray, u: FloatArray, ref_states: FloatArray, ref_inputs: FloatArray
+        self,
+        states: FloatArray,
+        u: FloatArray,
+        ref_states: FloatArray,
+        ref_inputs: FloatArray,
+        terminal: FloatArray | None = None,
     ) -> float:
         """The objective of eq. 19, evaluated in numpy (the value the solution reports).
 
@@ -335,6 +377,7 @@ class MPCProblem:
             u: ``(Nc, 2)`` inputs.
             ref_states: ``(Np, 3)`` reference poses of stages 1..Np, headings unwrapped.
             ref_inputs: ``(Np, 2)`` reference inputs of stages 0..Np-1 (first Nc used).
+            terminal: ``(3, 3)`` factor ``M`` of the Riccati terminal cost, or ``None``.
 
         Returns:
             ``J`` [-].
@@ -342,14 +385,17 @@ class MPCProblem:
         e = np.asarray(states, dtype=float)[1:] - ref_states
         u_arr = np.asarray(u, dtype=float)
         stages = self.input_stages_of(len(ref_states), len(u_arr))
-        du = (
-            u_arr[np.minimum(np.arange(stages), len(u_arr) - 1)]
-            - np.asarray(ref_inputs, dtype=float)[:stages]
-        )
+        du = self.extend(u_arr, stages, ref_inputs) - np.asarray(ref_inputs, dtype=float)[:stages]
         q = np.asarray(self.state_weights)
         r = np.asarray(self.input_weights)
-        terminal = self.terminal_weight * float(np.sum(e[-1] * e[-1] * q)) if len(e) else 0.0
-        return float(np.sum(e * e * q) + np.sum(du * du * r) + terminal)
+        extra = self.terminal_weight * float(np.sum(e[-1] * e[-1] * q)) if len(e) else 0.0
+        if terminal is not None and len(e):
+            extra += float(np.sum((np.asarray(terminal) @ e[-1]) ** 2))
+        return float(np.sum(e * e * q) + np.sum(du * du * r) + extra)
+
+    def extend(self, u: FloatArray, np_: int, ref_inputs: FloatArray) -> FloatArray:
+        """``(Np, 2)`` inputs over the horizon: ``u`` ``(Nc, 2)`` extended by ``hold``."""
+        return held_inputs(u, np_, ref_inputs, self.hold)
 
     def input_stages_of(self, np_: int, nc: int) -> int:
         """How many stages the input cost sums over (``Nc``, or ``Np`` with
@@ -394,23 +440,6 @@ BackendFactory = Callable[[MPCProblem, Mapping[str, Any], "float | None"], MPCBa
 MPC_BACKENDS: Registry[BackendFactory] = Registry("MPC backend")
 
 
-@dataclass(frozen=True)
-class RawResult:
-    """What a backend's numerical core returns to :class:`BackendBase`.
-
-    Attributes:
-        u: ``(Nc, 2)`` inputs.
-        status: The mapped status (the base may still downgrade it).
-        iterations: Solver iterations.
-        message: The solver's own status text.
-    """
-
-    u: FloatArray
-    status: SolveStatus
-    iterations: int
-    message: str
-
-
 class BackendBase(ABC):
     """Shared solve pipeline of the MPC backends.
 
@@ -440,6 +469,7 @@ class BackendBase(ABC):
         self.deadline_ms = deadline_ms
         self.constructions = 0
         self._cpu_t0 = 0.0
+        self._terminal: FloatArray | None = None  # this solve's Riccati factor
         warm_up()  # the kernels' first load must not count against the first deadline
 
     @property
@@ -456,8 +486,10 @@ class BackendBase(ABC):
         ref_inputs: FloatArray,
         prev_input: FloatArray,
         guess: FloatArray,
+        terminal: FloatArray | None = None,
     ) -> RawResult:
-        """Solve for horizon ``np_`` (inputs already checked, unwrapped and projected)."""
+        """Solve for horizon ``np_`` (inputs already checked, unwrapped and projected);
+        ``terminal`` is the ``(3, 3)`` Riccati factor with ``terminal_cost: riccati``."""
 
     def solve(
         self,
@@ -487,6 +519,7 @@ class BackendBase(ABC):
         """
         t0 = time.perf_counter()
         self._cpu_t0 = compute_time()  # the deadline's clock (read in _finish)
+        self._terminal = None
         x_ref = np.asarray(ref_states, dtype=float)
         u_ref = np.asarray(ref_inputs, dtype=float)
         np_ = int(x_ref.shape[0]) if x_ref.ndim == 2 else -1
@@ -512,7 +545,8 @@ class BackendBase(ABC):
         x_ref = x_ref.copy()
         x_ref[:, 2] = unwrap_headings(float(x0[2]), x_ref[:, 2])
         try:
-            raw = self._solve(np_, x0, x_ref, u_ref, u_prev, guess)
+            self._terminal = self.problem.terminal_matrix(x_ref, u_ref)  # in the solve time
+            raw = self._solve(np_, x0, x_ref, u_ref, u_prev, guess, self._terminal)
         except Exception as exc:  # a solver must never take the robot down
             return self._finish(
                 t0, SolveStatus.ERROR, guess, x0, x_ref, u_ref, 0, f"{type(exc).__name__}: {exc}"
@@ -540,13 +574,14 @@ class BackendBase(ABC):
         message: str,
     ) -> Solution:
         np_ = len(x_ref) if x_ref is not None else max(len(u), 1)
-        if np.all(np.isfinite(u)) and np.all(np.isfinite(x0)):
-            states = self.problem.predict(x0, u, np_)
+        held = self.problem.extend(u, np_, u_ref) if u_ref is not None else hold_inputs(u, np_)
+        if np.all(np.isfinite(held)) and np.all(np.isfinite(x0)):
+            states = self.problem.predict(x0, held, np_)
         else:
             states = np.full((np_ + 1, 3), np.nan)
         cost = math.nan
         if x_ref is not None and u_ref is not None and np.all(np.isfinite(states)):
-            cost = self.problem.cost(states, u, x_ref, u_ref)
+            cost = self.problem.cost(states, u, x_ref, u_ref, self._terminal)
             if not math.isfinite(cost) and status.ok:
                 status = SolveStatus.NONFINITE
         solve_ms = 1e3 * (time.perf_counter() - t0)
@@ -561,4 +596,5 @@ class BackendBase(ABC):
             iterations=int(iterations),
             solve_ms=solve_ms,
             message=message,
+            held=held,
         )

@@ -10,6 +10,22 @@ Two registered controllers share :class:`MPCTracker`:
   (:mod:`hinav.control.mpc.adaptive`); ``d_f`` is reset when the reference path switches
   (Algorithm 1, line 9).
 
+**What the adaptive MPC changes beyond the paper** (each selectable back to the paper's
+reading; ``improved-dwa+adaptive-mpc-literal`` in ``paper-tracking`` is that reading):
+
+* a horizon-invariant cost (:class:`~hinav.control.mpc.config.AdaptiveMPCConfig`):
+  ``input_stages: prediction`` (Q and R summed over the same Np stages) and
+  ``terminal_cost: riccati`` (the LQR value of the terminal error,
+  :mod:`~hinav.control.mpc.terminal`), so that a horizon that changes every cycle changes
+  what the MPC predicts, not how it trades tracking against effort; eq. 19 without a
+  terminal cost and with the input cost over Nc stages makes a short horizon a different
+  controller, not a cheaper one;
+* ``horizon_rule: window``: ``d_f`` from the distance to the path and the curvature
+  variation over the whole window (:func:`~hinav.control.mpc.adaptive.adapt_window`);
+* delay compensation (both trackers, ``delay_compensation``): with a declared
+  ``robot.actuation.delay`` the solve starts from the state predicted over the dead time
+  under the commands in flight (:mod:`~hinav.control.mpc.delay`).
+
 **How p_r enters the MPC** (the paper does not say; ``reference_point``):
 
 * ``"speed"`` (default): the reference runs along the path from ``p_near`` at the desired
@@ -64,17 +80,21 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-from pydantic import Field, model_validator
 
 from hinav._types import FloatArray
-from hinav.config import Config, NonNegFloat, PosFloat, PosInt, Str, UnitFloat, validate
+from hinav.config import validate
 from hinav.control.mpc import casadi_backend as _casadi_backend  # noqa: F401  (registers)
 from hinav.control.mpc import osqp_backend as _osqp_backend  # noqa: F401  (registers)
-from hinav.control.mpc.adaptive import AdaptationConfig, AdaptiveStep, adapt
+from hinav.control.mpc.adaptive import AdaptiveStep, adapt, adapt_window
 from hinav.control.mpc.compiled import warm_up
+from hinav.control.mpc.config import MAX_HORIZON as MAX_HORIZON  # re-exported
+from hinav.control.mpc.config import AdaptiveMPCConfig as AdaptiveMPCConfig  # re-exported
+from hinav.control.mpc.config import MPCConfig as MPCConfig  # re-exported
+from hinav.control.mpc.config import StandardMPCConfig as StandardMPCConfig  # re-exported
+from hinav.control.mpc.delay import CommandHistory, predict_through_delay
 from hinav.control.mpc.problem import (
     MPC_BACKENDS,
     MPCBackend,
@@ -92,95 +112,12 @@ from hinav.control.mpc.reference import (
     speed_profile,
     speed_stations,
 )
-from hinav.control.rotate import RotateConfig, RotateToHeading
+from hinav.control.rotate import RotateToHeading
 from hinav.core.models import Unicycle
 from hinav.core.observation import Observation
 from hinav.core.path import Projection, ProjectionTracker
 from hinav.interfaces.registry import CONTROLLERS
 from hinav.interfaces.types import Reference, StackContext, TrackerOutput
-
-MAX_HORIZON = 50
-"""[steps] Longest horizon: one solver is built per horizon, and the builds grow with the
-horizon (the paper's range is 5 .. 20)."""
-
-
-class MPCConfig(Config):
-    """Parameters shared by both MPC trackers."""
-
-    backend: Str = Field("casadi", description="Solver backend: casadi or osqp [-].")
-    backend_options: dict[str, Any] = Field(
-        default_factory=dict, description="Options of the backend (its own model) [-]."
-    )
-    state_weights: tuple[NonNegFloat, NonNegFloat, NonNegFloat] = Field(
-        (0.8, 0.8, 0.8), description="Diagonal of Q on (x, y, yaw) (Table 1: 0.8) [-]."
-    )
-    input_weights: tuple[PosFloat, PosFloat] = Field(
-        (0.2, 0.2), description="Diagonal of R on (v, omega) (Table 1: 0.2; > 0) [-]."
-    )
-    deadline_ms: PosFloat | None = Field(
-        50.0,
-        description="Compute budget of a solve (the solving thread's CPU time without "
-        "garbage-collection pauses, so that neither a loaded machine nor the process's "
-        "history changes the episode); a miss falls back [ms].",
-    )
-    max_lateral_accel: PosFloat = Field(0.5, description="Speed-profile limit [m/s^2].")
-    min_speed: NonNegFloat = Field(0.05, description="Reference speed floor while driving [m/s].")
-    rejoin_distance: NonNegFloat = Field(
-        1.0,
-        description="Decay length of the lateral offset the reference states start with, so "
-        "that they lead from the robot back onto the path; 0: states on the path [m].",
-    )
-    inject_failure_rate: UnitFloat = Field(
-        0.0, description="Probability that a solve is reported failed (fault injection) [-]."
-    )
-    input_stages: Literal["control", "prediction"] = Field(
-        "control",
-        description="Stages eq. 19's input cost sums over: control (the paper: the Nc "
-        "decision stages) or prediction (all Np, held inputs included) [-].",
-    )
-    terminal_weight: NonNegFloat = Field(
-        0.0, description="Extra weight of the last predicted state, a multiple of Q [-]."
-    )
-    rotate: RotateConfig = Field(
-        default_factory=RotateConfig,
-        description="Rotate to heading: turn in place when the path leads away (beyond the "
-        "paper; enabled: false for the literal tracker).",
-    )
-
-
-class StandardMPCConfig(MPCConfig):
-    """The paper's standard MPC baseline: fixed horizons, nearest-point reference."""
-
-    horizon: PosInt = Field(
-        10, le=MAX_HORIZON, description="Prediction horizon Np (paper: 10; <= 50) [steps]."
-    )
-    control_horizon: PosInt | None = Field(
-        None,
-        le=MAX_HORIZON,
-        description="Control horizon Nc; None: Nc = Np (the paper gives none) [steps].",
-    )
-
-    @model_validator(mode="after")
-    def _check(self) -> StandardMPCConfig:
-        if self.control_horizon is not None and self.control_horizon > self.horizon:
-            raise ValueError("control_horizon must be <= horizon")
-        return self
-
-
-class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
-    """The proposed MPC: curvature-adaptive reference point and horizons (eqs. 24-33)."""
-
-    np_min: PosInt = Field(5, le=MAX_HORIZON, description="Np_min (Table 1: 5) [steps].")
-    np_max: PosInt = Field(20, le=MAX_HORIZON, description="Np_max (Table 1: 20; <= 50) [steps].")
-    horizon_ratio: UnitFloat = Field(0.4, description="mu of Nc = ceil(mu Np) (Table 1) [-].")
-
-    @model_validator(mode="after")
-    def _check_horizons(self) -> AdaptiveMPCConfig:
-        if self.np_min > self.np_max:
-            raise ValueError("np_min must be <= np_max")
-        if self.horizon_ratio <= 0.0:
-            raise ValueError("horizon_ratio must be > 0")
-        return self
 
 
 def rejoin(
@@ -248,6 +185,9 @@ class MPCTracker:
         model: The robot model.
         period: Control period T [s] (also the MPC step).
         seed: Seed of the fault-injection generator.
+        actuation: The robot's declared actuation (dead time [s], lag time constant [s]);
+            with ``delay_compensation`` the solve starts from the state predicted over the
+            dead time (:mod:`~hinav.control.mpc.delay`).
     """
 
     def __init__(
@@ -256,10 +196,15 @@ class MPCTracker:
         model: Unicycle,
         period: float,
         seed: int = 0,
+        actuation: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         self.config = config
         self.model = model
         self.period = float(period)
+        delay, lag = (float(a) for a in actuation)
+        self.delay = delay if config.delay_compensation and delay > 0 else 0.0
+        self.time_constant = lag
+        self._sent = CommandHistory(self.delay + 2.0 * self.period)
         self.adaptive = isinstance(config, AdaptiveMPCConfig)
         self.name = "adaptive-mpc" if self.adaptive else "mpc"
         if isinstance(config, AdaptiveMPCConfig):
@@ -278,6 +223,8 @@ class MPCTracker:
             horizon_ratio=mu,
             input_stages=config.input_stages,
             terminal_weight=config.terminal_weight,
+            terminal_cost=config.terminal_cost,
+            hold=config.hold,
         )
         factory = MPC_BACKENDS.get(config.backend, field="controller.backend")
         self.backend: MPCBackend = factory(self.problem, config.backend_options, config.deadline_ms)
@@ -293,6 +240,7 @@ class MPCTracker:
         """Forget the previous episode (plan, look-ahead, projection, last command)."""
         self._proj.reset()
         self._rotate.reset()
+        self._sent.reset()
         self._ref_key: tuple[Any, ...] | None = None
         self._d_f = self._reset_lookahead()
         self._plan: FloatArray | None = None  # (Np, 2) last successful input sequence
@@ -343,6 +291,7 @@ class MPCTracker:
             # told to stop (the planner found no way yet): a controlled stop, not tracking
             command = stop_command(self.problem, prev)
             self._last_command = command
+            self._sent.add(obs.time, command)
             self._plan = None
             info["solver_status"] = SolveStatus.SKIPPED.value
             info["fallback"] = "stop"
@@ -351,10 +300,21 @@ class MPCTracker:
         try:
             if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(measured))):
                 raise FloatingPointError("non-finite observation")
-            proj = self._proj.project(ref.path, pose, ref.version, ref.s_hint)
-            turn = self._rotate.command(pose, ref.path, proj.s, ref.speed, ref.stop_at_end)
+            start, speed = pose, measured
+            if self.delay > 0:  # the state the next command will meet
+                start, speed = predict_through_delay(
+                    self.model,
+                    pose,
+                    measured,
+                    self._sent.items(),
+                    obs.time,
+                    self.delay,
+                    self.time_constant,
+                )
+            proj = self._proj.project(ref.path, start, ref.version, ref.s_hint)
+            turn = self._rotate.command(start, ref.path, proj.s, ref.speed, ref.stop_at_end)
             if turn is None:
-                solution = self._solve(pose, measured, prev, ref, proj, info, timing)
+                solution = self._solve(start, speed, prev, ref, proj, info, timing)
         except Exception as exc:  # never crash: log it and fall back
             info["solver_status"] = SolveStatus.ERROR.value
             info["error"] = "".join(traceback.format_exception_only(exc)).strip()[:200]
@@ -374,6 +334,7 @@ class MPCTracker:
             command, prediction = self._fallback(pose, prev, ref, info)
         command = self.problem.project_inputs(command[None], prev)[0]
         self._last_command = command
+        self._sent.add(obs.time, command)
         return TrackerOutput(command=command, info=info, prediction=prediction, timing=timing)
 
     def _solve(
@@ -462,6 +423,19 @@ class MPCTracker:
                 np=np_,
                 nc=self.problem.control_horizon(np_),
             )
+        if cfg.horizon_rule == "window":
+            return adapt_window(
+                path,
+                s_near,
+                d_on,
+                self._d_f,
+                float(measured[0]),
+                self.period,
+                cfg,
+                cfg.np_min,
+                cfg.np_max,
+                cfg.horizon_ratio,
+            )
         s_prev = s_near + max(self._d_f - d_on, 0.0)
         return adapt(
             path,
@@ -549,7 +523,13 @@ class MPCTracker:
 )
 def make_mpc(params: dict[str, Any], context: StackContext) -> MPCTracker:
     config = validate(StandardMPCConfig, params, prefix="controller")
-    return MPCTracker(config, context.robot.model, context.control_period, seed=context.seed)
+    return MPCTracker(
+        config,
+        context.robot.model,
+        context.control_period,
+        seed=context.seed,
+        actuation=_actuation(context),
+    )
 
 
 @CONTROLLERS.register(
@@ -559,4 +539,16 @@ def make_mpc(params: dict[str, Any], context: StackContext) -> MPCTracker:
 )
 def make_adaptive_mpc(params: dict[str, Any], context: StackContext) -> MPCTracker:
     config = validate(AdaptiveMPCConfig, params, prefix="controller")
-    return MPCTracker(config, context.robot.model, context.control_period, seed=context.seed)
+    return MPCTracker(
+        config,
+        context.robot.model,
+        context.control_period,
+        seed=context.seed,
+        actuation=_actuation(context),
+    )
+
+
+def _actuation(context: StackContext) -> tuple[float, float]:
+    """The robot's declared (dead time [s], lag time constant [s])."""
+    robot = context.robot
+    return float(robot.actuation_delay), float(robot.actuation_time_constant)
