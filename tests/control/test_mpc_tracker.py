@@ -138,7 +138,7 @@ def test_info_keys_and_prediction() -> None:
 def test_lookahead_resets_when_the_reference_switches() -> None:
     x = np.linspace(0.0, 6.0, 301)
     wiggle = Path(np.column_stack([x, 0.3 * np.sign(np.sin(2.0 * x)) * np.sin(2.0 * x) ** 2]))
-    tracker = make_adaptive_mpc({}, context(wiggle))
+    tracker = make_adaptive_mpc({"horizon_rule": "paper"}, context(wiggle))
     loop = Loop(tracker, np.array([0.0, 0.0, 0.0]))
     grown = False
     for _ in range(80):

@@ -111,8 +111,10 @@ def test_robot_beside_or_past_the_goal_still_reaches_it(start: list[float]) -> N
 def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
     """0.4 m beside a straight global path: the reference leads back onto it (the MPC's
     ``rejoin_distance``, 1 m), so the offset is below 0.07 m after 2 m; with the reference
-    on the path (``rejoin_distance: 0``, and no turn to the path's heading first), Q's yaw
-    term holds it above 0.25 m."""
+    on the path (``rejoin_distance: 0``, and no turn to the path's heading first) and the
+    paper's eq. 19 cost, Q's yaw term holds it above 0.25 m; the adaptive MPC's default
+    Riccati terminal cost, which knows what an offset costs beyond the horizon, brings it
+    back even then."""
     data = small_scene().model_dump()
     data["world"]["obstacles"] = []
     data["start"] = [0.0, 0.4, 0.0]
@@ -125,4 +127,7 @@ def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
         return float(abs(y[np.searchsorted(x, 2.0)]))
 
     assert offset_after_2m({}) < 0.07
-    assert offset_after_2m({"rejoin_distance": 0.0, "rotate": {"enabled": False}}) > 0.25
+    on_path = {"rejoin_distance": 0.0, "rotate": {"enabled": False}}
+    paper = {"terminal_cost": "none", "input_stages": "control", "horizon_rule": "paper"}
+    assert offset_after_2m({**on_path, **paper}) > 0.25
+    assert offset_after_2m(on_path) < 0.1
