@@ -105,7 +105,9 @@ def test_paper_tracking_uses_the_same_worlds_as_paper_planning() -> None:
         "improved-dwa+mpc",
         "improved-dwa+adaptive-mpc",
     ]
-    assert [m.controller for m in exact] == ["pid", "mpc", "adaptive-mpc", "mpc", "adaptive-mpc"]
+    assert [m.controller for m in exact] == [
+        "pid", "mpc", "adaptive-mpc", "mpc", "adaptive-mpc", "adaptive-mpc",
+    ]  # fmt: skip
     assert {m.planner for m in tracking.methods} == {"improved-dwa"}
     assert planning.default_trials == 20
 

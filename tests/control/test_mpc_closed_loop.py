@@ -146,17 +146,21 @@ def test_straight_line_offset_shrinks(make: Any) -> None:
     assert r.lateral[-1] < 0.002
     # With the states on the path, eq. 19's Q = 0.8 I (Table 1) over a 1 s horizon trades
     # lateral error against heading error, so the offset decays slowly (standard MPC); the
-    # adaptive MPC's terminal cost is the LQR value of the error beyond the horizon, which
-    # knows that a lateral offset costs for a long time, so it returns to the path.
+    # horizon-invariant cost's terminal cost is the LQR value of the error beyond the
+    # horizon, which knows that a lateral offset costs for a long time, so it returns.
     slow = run(
         make, straight_path(), {"rejoin_distance": 0.0}, start=np.array([0.0, 0.05, 0.0]),
         max_time=25.0,
     )  # fmt: skip
     assert np.all(np.diff(slow.lateral) <= 1e-6)
-    if make is make_mpc:
-        assert 0.01 < slow.lateral[-1] < 0.7 * 0.05
-    else:
-        assert slow.lateral[-1] < 0.002
+    assert 0.01 < slow.lateral[-1] < 0.7 * 0.05
+    if make is make_adaptive_mpc:
+        invariant = {"terminal_cost": "riccati", "input_stages": "prediction"}
+        back = run(
+            make, straight_path(), {"rejoin_distance": 0.0, **invariant},
+            start=np.array([0.0, 0.05, 0.0]), max_time=25.0,
+        )  # fmt: skip
+        assert back.lateral[-1] < 0.002
 
 
 @pytest.mark.parametrize("make", [make_mpc, make_adaptive_mpc])

@@ -112,9 +112,9 @@ def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
     """0.4 m beside a straight global path: the reference leads back onto it (the MPC's
     ``rejoin_distance``, 1 m), so the offset is below 0.07 m after 2 m; with the reference
     on the path (``rejoin_distance: 0``, and no turn to the path's heading first) and the
-    paper's eq. 19 cost, Q's yaw term holds it above 0.25 m; the adaptive MPC's default
-    Riccati terminal cost, which knows what an offset costs beyond the horizon, brings it
-    back even then."""
+    paper's eq. 19 cost (the default), Q's yaw term holds it above 0.25 m; the
+    horizon-invariant cost's Riccati terminal cost, which knows what an offset costs
+    beyond the horizon, brings it back even then."""
     data = small_scene().model_dump()
     data["world"]["obstacles"] = []
     data["start"] = [0.0, 0.4, 0.0]
@@ -128,6 +128,6 @@ def test_lateral_offset_is_rejoined_within_a_few_metres() -> None:
 
     assert offset_after_2m({}) < 0.07
     on_path = {"rejoin_distance": 0.0, "rotate": {"enabled": False}}
-    paper = {"terminal_cost": "none", "input_stages": "control", "horizon_rule": "paper"}
-    assert offset_after_2m({**on_path, **paper}) > 0.25
-    assert offset_after_2m(on_path) < 0.1
+    invariant = {"terminal_cost": "riccati", "input_stages": "prediction", "horizon_rule": "window"}
+    assert offset_after_2m(on_path) > 0.25
+    assert offset_after_2m({**on_path, **invariant}) < 0.1

@@ -16,7 +16,9 @@ own reading visible:
   has 2.5 times the decision variables of an adaptive MPC at the same Np);
 * ``improved-dwa+adaptive-mpc-literal``: the adaptive MPC as the paper writes it (eq. 30's
   moved reference point as the start of the reference, ``reference_point: preview``; see
-  :data:`LITERAL_PARAMS`).
+  :data:`LITERAL_PARAMS`);
+* ``improved-dwa+adaptive-mpc-invariant``: the adaptive MPC with a horizon-invariant cost
+  and the look-ahead from the tracking error (:data:`INVARIANT_PARAMS`).
 
 **Two plants.** Every tracker runs on the exact kinematic plant (the command is followed
 at once, within the acceleration limits) and on a *realistic* one, the methods prefixed
@@ -66,6 +68,15 @@ LITERAL_PARAMS: dict[str, Any] = {
     "hold": "input",
 }
 """The adaptive MPC as the paper writes it (eq. 30's reference point starts the reference)."""
+INVARIANT_PARAMS: dict[str, Any] = {
+    "horizon_rule": "window",
+    "input_stages": "prediction",
+    "terminal_cost": "riccati",
+}
+"""The adaptive MPC with the horizon-invariant cost (a Riccati terminal cost, the input
+cost over all Np stages) and the look-ahead from the distance to the path (not the
+default: at a bare 90-degree corner the robot turned to the new leg and back until the
+progress checker ended the episode, 17 of 20 ``corners`` routes)."""
 MU_PARAMS: dict[str, Any] = {"horizon": 10, "control_horizon": 4}
 """The standard MPC with the adaptive one's mu: ``Nc = ceil(0.4 Np)``."""
 PLANTS = (("", "exact plant"), (REALISTIC, "realistic plant"))
@@ -87,6 +98,7 @@ ALL_ROWS = (
     *TABLE3_ROWS,
     ("improved-dwa+mpc-mu", "MPC Np=10, Nc=4 + DWA"),
     ("improved-dwa+adaptive-mpc-literal", "Proposed MPC, the paper's reading + DWA"),
+    ("improved-dwa+adaptive-mpc-invariant", "Proposed MPC, horizon-invariant cost + DWA"),
 )
 """Every tracker of the suite (method name on the exact plant, label)."""
 
@@ -104,6 +116,7 @@ def _methods() -> tuple[Method, ...]:
             ("adaptive-mpc", "", {}),
             ("mpc", "-mu", MU_PARAMS),
             ("adaptive-mpc", "-literal", LITERAL_PARAMS),
+            ("adaptive-mpc", "-invariant", INVARIANT_PARAMS),
         ):
             out.append(
                 Method(
@@ -375,6 +388,7 @@ SUITES.register(NAME)(
 
 __all__ = [
     "ALL_ROWS",
+    "INVARIANT_PARAMS",
     "LITERAL_PARAMS",
     "MU_PARAMS",
     "PAPER_SOLVE_CHANGE_PCT",

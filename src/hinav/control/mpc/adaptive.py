@@ -241,7 +241,7 @@ class AdaptationConfig(Config):
         "speed", description="How p_r enters the MPC reference (see tracker module) [-]."
     )
     horizon_rule: Literal["window", "paper"] = Field(
-        "window",
+        "paper",
         description="How d_f is updated: window (curvature variation over the whole window "
         "and the distance to the path) or paper (eqs. 27-28 at the reference point) [-].",
     )

@@ -113,15 +113,16 @@ class AdaptiveMPCConfig(MPCConfig, AdaptationConfig):
     with a horizon-invariant cost by default (module docstring)."""
 
     input_stages: Literal["control", "prediction"] = Field(
-        "prediction",
-        description="Stages eq. 19's input cost sums over: prediction (default: all Np, held "
-        "inputs included, so Q and R are summed over the same stages) or control (the "
-        "paper: the Nc decision stages) [-].",
+        "control",
+        description="Stages eq. 19's input cost sums over: control (default, the paper: the "
+        "Nc decision stages) or prediction (all Np, held inputs included, so Q and R are "
+        "summed over the same stages; with terminal_cost riccati the horizon-invariant "
+        "cost) [-].",
     )
     terminal_cost: Literal["none", "riccati"] = Field(
-        "riccati",
-        description="Terminal cost of the last predicted state: riccati (default: the LQR "
-        "value of its error beyond the horizon) or none (the paper's eq. 19) [-].",
+        "none",
+        description="Terminal cost of the last predicted state: none (default, the paper's "
+        "eq. 19) or riccati (the LQR value of its error beyond the horizon) [-].",
     )
 
     np_min: PosInt = Field(5, le=MAX_HORIZON, description="Np_min (Table 1: 5) [steps].")
