@@ -66,7 +66,14 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> list[tuple[object, ..
         return store.deterministic_rows()
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+@pytest.mark.parametrize(
+    "sig",
+    [
+        pytest.param(signal.SIGTERM, id="SIGTERM"),
+        # the SIGKILL resume is also test_bench_runner.py::test_sweep_killed_by_sigkill_...
+        pytest.param(signal.SIGKILL, id="SIGKILL", marks=pytest.mark.slow),
+    ],
+)
 def test_killed_sweep_leaves_no_worker_and_resumes_to_the_same_rows(
     tmp_path: Path, reference: list[tuple[object, ...]], sig: signal.Signals
 ) -> None:
