@@ -199,6 +199,15 @@ def test_switching_off_runs_numpy() -> None:
 
 def test_warm_up_compiles_when_switched_on() -> None:
     assert backend.warm_up() is True
+    # every kernel a cycle may call is compiled (or loaded) before the first cycle: a
+    # detour's A* and smoothing, or the first person, would otherwise compile in a cycle
+    import hinav.planning.grid_kernels as grid
+    import hinav.planning.mover_kernels as movers
+
+    for kernel in (grid.astar_grid, grid.trace_segments, grid.trace_rays):
+        assert kernel.signatures, kernel
+    for kernel in (movers.mover_discs, movers.mover_fold):
+        assert kernel.signatures, kernel
     with backend.use_compiled(False):
         assert backend.warm_up() is False
 

@@ -68,6 +68,7 @@ def warm_up() -> bool:
     field = planner.field_for(view, pose[:2])
     planner.evaluate(pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2))
     field.distance(np.zeros((1, 2)), exact_below=None)
+    _warm_up_grid()
     for hi in (None, np.array([0.5])):  # walking on, and pacing
         movers = MoverPrediction(
             0.0, np.array([[0.6, 0.0]]), np.array([[0.0, 0.5]]), np.array([0.2]),
@@ -77,6 +78,36 @@ def warm_up() -> bool:
             pose, np.array([0.1, 0.0]), np.array([1.0, 0.0]), field, np.zeros(2), movers=movers
         )
     return True
+
+
+def _warm_up_grid() -> None:
+    """The grid kernels (:mod:`hinav.planning.grid_kernels`: A*, the smoothing's segment
+    tracing, the obstacle layer's ray tracing) on a tiny map: a detour or a global replan
+    in the middle of an episode would otherwise compile them in its cycle (a second)."""
+    import numpy as np
+
+    from hinav.core.lidar import Scan
+    from hinav.core.models import Footprint
+    from hinav.core.world import OccupancyGrid
+    from hinav.planning.costmap import inflate
+    from hinav.planning.global_planner import GlobalPlannerConfig, plan_path
+    from hinav.planning.rolling_costmap import RollingCostmap
+
+    data = np.zeros((20, 20), dtype=np.int8)
+    data[8:12, 10] = 100
+    grid = OccupancyGrid(data=data, resolution=0.1)
+    footprint = Footprint.circle(0.05)
+    costmap = inflate(grid, footprint)
+    for search in ("dijkstra", "astar"):
+        plan_path(
+            costmap, np.array([0.3, 1.0]), np.array([1.7, 1.0]), GlobalPlannerConfig(search=search)
+        )
+    pose = np.array([0.5, 1.0, 0.0])
+    scan = Scan(
+        time=0.0, pose=pose, sensor_pose=pose, angles=np.array([-0.2, 0.0, 0.2]),
+        ranges=np.array([0.5, np.inf, 0.6]), range_max=1.5,
+    )  # fmt: skip
+    RollingCostmap(grid, footprint).update(scan)
 
 
 __all__ = [
