@@ -292,6 +292,14 @@ class Bicycle(Unicycle):
 # --------------------------------------------------------------------------- footprints
 
 
+def covering_reach(offsets: FloatArray, radius: float) -> float:
+    """How far [m] covering circles (``offsets`` ``(n, 2)`` [m] in the body frame, each of
+    ``radius`` [m], see :meth:`Footprint.covering_circles`) reach from the body origin:
+    the largest offset plus the radius. At least :attr:`Footprint.circumscribed_radius`
+    (the circles cover more than the outline)."""
+    return float(np.max(np.hypot(*np.asarray(offsets, dtype=float).T))) + radius
+
+
 @dataclass(frozen=True)
 class Footprint:
     """A robot's outline in its body frame (x forward, y left), as a circle or a polygon.

@@ -55,6 +55,7 @@ import numpy as np
 
 from hinav._types import FloatArray
 from hinav.core.geometry import wrap_angle
+from hinav.core.models import covering_reach
 from hinav.core.observation import Observation
 from hinav.core.path import Path, ProjectionTracker
 from hinav.interfaces.planning import ReferenceKind
@@ -132,7 +133,7 @@ class HierarchicalPlanner:
         self._gproj = ProjectionTracker()
         self._lproj = ProjectionTracker()
         self.movers = MovingObstacleTracker(config.tracking)
-        bounding = float(np.max(np.hypot(*self.offsets.T))) + self.radius
+        bounding = covering_reach(self.offsets, self.radius)
         self.people = MoverPlanning(config, bounding, self.robot.limits)
         """The movers' prediction, who crosses the path, and yielding to them."""
         self.approach = GoalApproach()

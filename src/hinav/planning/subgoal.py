@@ -39,6 +39,7 @@ from pydantic import Field
 
 from hinav._types import FloatArray
 from hinav.config import Config, NonNegFloat, PosFloat
+from hinav.core.models import covering_reach
 from hinav.core.path import Path
 from hinav.interfaces.planning import SubgoalRule
 from hinav.planning.perception import ObstacleView
@@ -99,7 +100,7 @@ class SubgoalQuery:
         clear, _ = path_clearance(self.path, grid.ravel(), self.view, self.offsets, self.radius)
         ok = clear.reshape(grid.shape).min(axis=1) >= self.margin
         if self.movers is not None and len(self.movers):
-            reach = float(np.max(np.hypot(*self.offsets.T))) + self.radius
+            reach = covering_reach(self.offsets, self.radius)
             points = self.path.point_at(s)
             arrive = np.hypot(*(points - self.position[:2]).T) / max(self.speed, 1e-3)
             w = ARRIVAL_WINDOW

@@ -139,17 +139,29 @@ def episode_metrics(
     out["avoidance_time_s"] = float(np.sum(dt[mode > 0.5]))
     out["mode_switches"] = int(np.count_nonzero(np.diff(mode) != 0))
     out.update(safety_metrics(log, dt))
-    out.update(standstill_metrics(log, dt, goal, goal_tolerance))
-    out.update(yield_metrics(log, dt))
+    yielding = yielding_cycles(log)  # decoded once for both
+    out.update(standstill_metrics(log, dt, goal, goal_tolerance, yielding=yielding))
+    out.update(yield_metrics(log, dt, yielding=yielding))
     return out
 
 
-def yield_metrics(log: EpisodeLog, dt: np.ndarray) -> dict[str, Any]:
-    """Time the planner yielded to a crossing mover (``planner_state`` ``yield``):
-    ``yield_s`` [s], and ``yields``, how many times it started to."""
+def yielding_cycles(log: EpisodeLog) -> np.ndarray | None:
+    """Whether the planner yielded to a crossing mover in each cycle (``planner_state``
+    ``yield``), ``(N,)``; ``None`` for a log without the column."""
     if "planner_state" not in log.columns or "planner_state" not in log.legends:
+        return None
+    return np.asarray(np.array(log.decoded("planner_state")) == "yield")
+
+
+def yield_metrics(
+    log: EpisodeLog, dt: np.ndarray, *, yielding: np.ndarray | None = None
+) -> dict[str, Any]:
+    """Time the planner yielded to a crossing mover (``planner_state`` ``yield``):
+    ``yield_s`` [s], and ``yields``, how many times it started to. ``yielding``: the
+    log's :func:`yielding_cycles`, if the caller has them."""
+    on = yielding if yielding is not None else yielding_cycles(log)
+    if on is None:
         return {"yield_s": 0.0, "yields": 0}
-    on = np.array(log.decoded("planner_state")) == "yield"
     starts = int(np.count_nonzero(on[1:] & ~on[:-1]) + (1 if len(on) and on[0] else 0))
     return {"yield_s": float(np.sum(dt[on])), "yields": starts}
 
@@ -159,6 +171,8 @@ def standstill_metrics(
     dt: np.ndarray,
     goal: tuple[float, float] | None = None,
     goal_tolerance: float = 0.2,
+    *,
+    yielding: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Time at rest that nothing explains: ``standstill_s`` [s] and ``standstills`` (how
     many). The robot is at rest when its speed and yaw rate are both below
@@ -174,6 +188,7 @@ def standstill_metrics(
         dt: ``(N,)`` duration of each cycle [s].
         goal: ``(2,)`` the goal [m], or ``None``.
         goal_tolerance: The goal tolerance [m].
+        yielding: The log's :func:`yielding_cycles`, if the caller has them.
     """
     rest = (np.abs(log["v"]) < REST_SPEED) & (np.abs(log["omega"]) < REST_SPEED)
     excused = np.zeros(len(rest), dtype=bool)
@@ -181,8 +196,9 @@ def standstill_metrics(
         excused |= np.array(log.decoded("safety")) != "none"
     if "fault" in log.columns and "fault" in log.legends:
         excused |= np.isin(np.array(log.decoded("fault")), ["", "none"], invert=True)
-    if "planner_state" in log.columns and "planner_state" in log.legends:
-        excused |= np.array(log.decoded("planner_state")) == "yield"
+    on = yielding if yielding is not None else yielding_cycles(log)
+    if on is not None:
+        excused |= on
     if goal is not None:
         near = np.hypot(log["x"] - goal[0], log["y"] - goal[1]) <= goal_tolerance + 0.1
         excused |= near
