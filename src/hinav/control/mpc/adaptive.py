@@ -386,22 +386,8 @@ def adapt_window(
     c = _curvatures(path, np.linspace(float(s_near), end, n + 1))
     variation = window_variation(c)
     d_new = window_lookahead(d_f, d_on, variation, config.window_gain, config.kappa1, d_min, d_max)
-    s_ref = reference_arclength(s_near, d_on, d_new, d_min, path.length)
-    np_ = prediction_horizon(
-        d_new, speed, period, np_min, np_max, config.speed_floor, config.rounding
-    )
-    return AdaptiveStep(
-        d_f=d_new,
-        d_on=float(d_on),
-        d_out=distance_along_path(s_near, s_ref),
-        s_near=float(s_near),
-        s_ref=s_ref,
-        c_ref=float(c[0]),
-        c_next=float(c[-1]),
-        delta_c=config.window_gain * variation,
-        np=np_,
-        nc=control_horizon(np_, mu),
-    )
+    curvature = (float(c[0]), float(c[-1]), config.window_gain * variation)
+    return _step(path, s_near, d_on, d_new, speed, period, config, (np_min, np_max, mu), curvature)
 
 
 def adapt(
@@ -447,7 +433,28 @@ def adapt(
     c_ref, c_next = float(c[0]), float(c[1])
     delta_c = curvature_variation(c_ref, c_next, config.kappa2)
     d_new = update_lookahead(d_f, delta_c, config.kappa1, d_min, d_max)
-    s_ref = reference_arclength(s_near, d_on, d_new, d_min, path.length)
+    curvature = (c_ref, c_next, delta_c)
+    return _step(path, s_near, d_on, d_new, speed, period, config, (np_min, np_max, mu), curvature)
+
+
+def _step(
+    path: Path,
+    s_near: float,
+    d_on: float,
+    d_new: float,
+    speed: float,
+    period: float,
+    config: AdaptationConfig,
+    horizons: tuple[int, int, float],
+    curvature: tuple[float, float, float],
+) -> AdaptiveStep:
+    """Eqs. 30-33 from the new look-ahead ``d_new`` [m], whichever rule updated it: the
+    reference point and the horizons (``horizons``: ``np_min``, ``np_max`` [steps] and
+    ``mu``), with the rule's ``curvature`` reading (``c_ref``, ``c_next`` [1/m] and
+    ``delta_c``) recorded. Other arguments as :func:`adapt`."""
+    np_min, np_max, mu = horizons
+    c_ref, c_next, delta_c = curvature
+    s_ref = reference_arclength(s_near, d_on, d_new, config.lookahead_min, path.length)
     np_ = prediction_horizon(
         d_new, speed, period, np_min, np_max, config.speed_floor, config.rounding
     )
