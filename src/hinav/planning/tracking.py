@@ -240,6 +240,19 @@ class _Surface:
         return np.asarray(d.min(axis=1))
 
 
+def _groups(points: FloatArray, labels: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``points`` ``(P, 2)`` [m] grouped by label, beam order kept within each:
+    ``(order, grouped points, each group's start and end in them, its bounding box's
+    low and high corners [m])``."""
+    order = np.argsort(labels, kind="stable")
+    grouped = points[order]
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(labels[order])) + 1])
+    ends = np.append(starts[1:], len(grouped))
+    lo = np.minimum.reduceat(grouped, starts, axis=0)
+    hi = np.maximum.reduceat(grouped, starts, axis=0)
+    return order, grouped, starts, ends, lo, hi
+
+
 def pair_clusters(
     points: FloatArray, labels: np.ndarray, distance: float, max_size: float
 ) -> np.ndarray:
@@ -253,14 +266,9 @@ def pair_clusters(
     """
     if distance <= 0.0 or len(points) == 0:
         return labels
-    order = np.argsort(labels, kind="stable")
-    grouped = points[order]
-    starts = np.concatenate([[0], np.flatnonzero(np.diff(labels[order])) + 1])
+    order, grouped, starts, ends, lo, hi = _groups(points, labels)
     if len(starts) < 2:
         return labels
-    ends = np.append(starts[1:], len(grouped))
-    lo = np.minimum.reduceat(grouped, starts, axis=0)
-    hi = np.maximum.reduceat(grouped, starts, axis=0)
     # leg-sized; a pair needs one part seen by two beams or more: lone returns (a wall's
     # sparse samples at a grazing angle) are never joined into something to track
     count = ends - starts
@@ -315,13 +323,8 @@ def small_clusters(
     ``max_size`` [m], in label order, each ``(P_i, 2)`` with its points in beam order."""
     if len(points) == 0:
         return []
-    order = np.argsort(labels, kind="stable")  # beam order within each label
-    grouped = points[order]
-    starts = np.concatenate([[0], np.flatnonzero(np.diff(labels[order])) + 1])
-    ends = np.append(starts[1:], len(grouped))
-    extent = np.maximum.reduceat(grouped, starts, axis=0) - np.minimum.reduceat(
-        grouped, starts, axis=0
-    )
+    _, grouped, starts, ends, lo, hi = _groups(points, labels)
+    extent = hi - lo
     small = (ends - starts >= min_points) & (np.hypot(extent[:, 0], extent[:, 1]) <= max_size)
     return [grouped[a:b] for a, b in zip(starts[small].tolist(), ends[small].tolist(), strict=True)]
 
